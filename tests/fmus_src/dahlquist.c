@@ -1,0 +1,42 @@
+/* FMI 2.0 CS test FMU: Dahlquist / first-order system  der(x) = k*x + u,  RK4 with nsub sub-steps. */
+#define N_REAL 4
+#define N_INT 1
+#define N_BOOL 1
+#define N_STR 1
+#define N_STATES 1
+#define N_EVENT_INDICATORS 0
+#define NSUB_VR 0
+#define X_LIMIT 1e6
+static const unsigned STATE_VR[] = {0};
+static const unsigned DER_VR[] = {1};
+#include "fmi2_template.h"
+
+enum { X, DER_X, K, U };
+
+static void model_reset(Model *m) {
+    m->r[X] = 1.0;
+    m->r[K] = -1.0;
+    m->r[U] = 0.0;
+    m->i[0] = 4;
+    strcpy(m->s[0], "dahlquist");
+}
+
+static void model_derivatives(Model *m) {
+    m->r[DER_X] = m->r[K] * m->r[X] + m->r[U];
+    m->b[0] = m->r[X] > 0;
+}
+
+static void model_indicators(Model *m, double z[]) {}
+static int model_event(Model *m) { return 0; }
+static int model_step_event(Model *m) { return 0; }
+
+static int model_check(Model *m) {
+    if (m->i[0] < 1) {
+        log_msg(m, fmi2Error, "logStatusError", "nsub must be >= 1, got %d", m->i[0]);
+        return 1;
+    }
+    return 0;
+}
+
+static int model_dirder(Model *m, const unsigned vu[], size_t nu, const unsigned vk[], size_t nk,
+                        const double dvk[], double dvu[]) { return 1; }
