@@ -7,8 +7,9 @@ what it gets wrong and packs the archive itself:
   (invalid for structured naming): rewritten to ``flat``.
 * ``fmi3GetEventIndicators`` returns ``fmi3Fatal`` when there are no event
   indicators (fixed-step importers call it anyway): patched to return ``fmi3OK``.
-* start values kept to 6 significant digits in the XML: rewritten with the
-  shortest round-trip repr from the model declaration (the C code is exact).
+* start values kept to 6 significant digits in the XML (min/max in %.16e):
+  rewritten with the shortest round-trip repr from the model declaration
+  (the C code is exact).
 * states default to ``initial="calculated"`` so their start values vanish:
   every state is declared ``initial="exact"`` with its start, and CasADi's
   InitialUnknowns (which still list those states) are pruned to match.
@@ -105,6 +106,9 @@ def fix_description(xml: bytes, model: Model, experiment: Experiment) -> ET.Elem
         declared = model.variables.get(var.get("name", ""))
         if declared is not None and declared.causality != "output":
             var.set("start", real(declared.start))
+        for bound in ("min", "max"):
+            if declared is not None and getattr(declared, bound) is not None:
+                var.set(bound, real(getattr(declared, bound)))
     exact = {v.get("valueReference") for v in root.find("ModelVariables") if v.get("initial") == "exact"}
     structure = root.find("ModelStructure")
     for unknown in structure.findall("InitialUnknown"):

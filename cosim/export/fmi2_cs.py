@@ -1,0 +1,224 @@
+"""Self-contained FMI 2.0 co-simulation FMUs: CasADi-generated C plus a small C wrapper.
+
+The archive holds the CasADi C code of ``f``, ``h`` and the forward derivative
+of ``h`` (for ``fmi2GetDirectionalDerivative``), the wrapper rendered from
+``templates/fmi2_cs.c`` (RK4 with the sub-step ``rk4_step`` as a tunable
+parameter, get/set/serialize FMU state), the FMI 2 headers, a
+``buildDescription.xml`` and ``documentation/build.txt``; the binary is compiled
+with the machine's C compiler. No Python is needed at run time.
+
+Value references: states, inputs, parameters, the other outputs, ``rk4_step``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import string
+import tempfile
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+
+from cosim.export.archive import content_token, guid, write_archive
+from cosim.export.compiler import FLAGS, compile_shared, fmi2_platform, platform_binary
+from cosim.export.description import (Experiment, check_exportable, default_experiment, identifier, real,
+                                      to_bytes, unit_definitions)
+from cosim.export.headers import fmi_header_dir
+from cosim.model import Model
+
+STEP_NAME = "rk4_step"
+_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Value references of a model's variables in the CS FMU (see the module notes)."""
+
+    names: tuple[str, ...]  # index == value reference
+    model: Model
+
+    @classmethod
+    def of(cls, model: Model) -> "Layout":
+        extra = tuple(n for n in model.outputs if n not in model.states)
+        return cls((*model.states, *model.inputs, *model.params, *extra, STEP_NAME), model)
+
+    @property
+    def step_vr(self) -> int:
+        return len(self.names) - 1
+
+    def vr(self, name: str) -> int:
+        return self.names.index(name)
+
+    def calculated(self, name: str) -> bool:
+        return name in self.model.outputs and name not in self.model.states
+
+
+def casadi_functions(model: Model, ident: str) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """``f``, ``h`` and ``h_fwd(x, u, p, dx, du) -> dy`` named for C, in SX when the model allows."""
+    nx, nu, np_ = len(model.states), len(model.inputs), len(model.params)
+    for sym in (ca.SX, ca.MX):
+        try:
+            x, u, p, dx, du = (sym.sym(n, k) for n, k in (("x", nx), ("u", nu), ("p", np_), ("dx", nx), ("du", nu)))
+            xdot, y = model.f(x, u, p), model.h(x, u, p)
+            dy = ca.jtimes(y, ca.vertcat(x, u), ca.vertcat(dx, du))
+        except RuntimeError:
+            if sym is ca.MX:
+                raise
+            continue
+        return (ca.Function(f"{ident}_f", [x, u, p], [xdot]), ca.Function(f"{ident}_h", [x, u, p], [y]),
+                ca.Function(f"{ident}_h_fwd", [x, u, p, dx, du], [dy]))
+    raise AssertionError("unreachable")
+
+
+def _render_wrapper(model: Model, layout: Layout, ident: str, funs: tuple[ca.Function, ...], token: str,
+                    substep: float) -> str:
+    f, h, h_fwd = funs
+    starts = [substep if n == STEP_NAME else (0.0 if layout.calculated(n) else model.variables[n].start)
+              for n in layout.names]
+    y_of_vr = [model.outputs.index(n) if n in model.outputs else -1 for n in layout.names]
+    template = resources.files("cosim.export").joinpath("templates/fmi2_cs.c").read_text()
+    return string.Template(template).substitute(
+        MODEL_NAME=model.name, MODEL_IDENTIFIER=ident, MODEL_SOURCE=f"{ident}_model.c",
+        MODEL_HEADER=f"{ident}_model.h", WRAPPER_SOURCE=f"{ident}.c", STEP_NAME=STEP_NAME, GUID=token,
+        NX=len(model.states), NU=len(model.inputs), NP=len(model.params), NY=len(model.outputs),
+        NV=len(layout.names), VR_STEP=layout.step_vr,
+        SZ_ARG=max(g.sz_arg() for g in funs), SZ_RES=max(g.sz_res() for g in funs),
+        SZ_IW=max(g.sz_iw() for g in funs), SZ_W=max(g.sz_w() for g in funs),
+        START=", ".join(real(s) for s in starts), Y_OF_VR=", ".join(map(str, y_of_vr)),
+        CALCULATED=", ".join(str(int(layout.calculated(n))) for n in layout.names),
+        Y_VR=", ".join(str(layout.vr(n)) for n in model.outputs) or "0",
+        F_NAME=f.name(), H_NAME=h.name(), H_FWD_NAME=h_fwd.name())
+
+
+def _scalar_variable(model: Model, layout: Layout, name: str, substep: float) -> ET.Element:
+    if name == STEP_NAME:
+        sv = ET.Element("ScalarVariable", name=name, valueReference=str(layout.step_vr),
+                        description="internal RK4 sub-step: each doStep takes ceil(h / rk4_step) equal sub-steps",
+                        causality="parameter", variability="tunable", initial="exact")
+        ET.SubElement(sv, "Real", start=real(substep), min="0.0")
+        return sv
+    var = model.variables[name]
+    attrs = {"name": name, "valueReference": str(layout.vr(name))}
+    if var.description:
+        attrs["description"] = var.description
+    if var.causality == "state":
+        attrs |= {"causality": "output" if name in model.outputs else "local", "variability": "continuous",
+                  "initial": "exact"}
+    elif var.causality == "parameter":
+        attrs |= {"causality": "parameter", "variability": "tunable", "initial": "exact"}
+    elif var.causality == "input":
+        attrs |= {"causality": "input", "variability": "continuous"}
+    else:
+        attrs |= {"causality": "output", "variability": "continuous", "initial": "calculated"}
+    sv = ET.Element("ScalarVariable", attrs)
+    real_attrs = {}
+    if var.unit:
+        real_attrs["unit"] = var.unit
+    if var.causality != "output":
+        real_attrs["start"] = real(var.start)
+    if var.min is not None:
+        real_attrs["min"] = real(var.min)
+    if var.max is not None:
+        real_attrs["max"] = real(var.max)
+    ET.SubElement(sv, "Real", real_attrs)
+    return sv
+
+
+def model_description(model: Model, ident: str, sources: list[str], token: str, experiment: Experiment,
+                      substep: float) -> ET.Element:
+    """The FMI 2.0 modelDescription.xml of the CS FMU."""
+    layout = Layout.of(model)
+    root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=model.name, guid=token,
+                      description=model.description, generationTool="hpf-cosim (cosim.export.fmi2_cs)",
+                      variableNamingConvention="flat", numberOfEventIndicators="0")
+    cs = ET.SubElement(root, "CoSimulation", modelIdentifier=ident, needsExecutionTool="false",
+                       canHandleVariableCommunicationStepSize="true", canInterpolateInputs="false",
+                       maxOutputDerivativeOrder="0", canRunAsynchronuously="false",
+                       canBeInstantiatedOnlyOncePerProcess="false", canNotUseMemoryManagementFunctions="false",
+                       canGetAndSetFMUstate="true", canSerializeFMUstate="true",
+                       providesDirectionalDerivative="true")
+    files = ET.SubElement(cs, "SourceFiles")
+    for name in sources:
+        ET.SubElement(files, "File", name=name)
+    units = unit_definitions(model)
+    if units is not None:
+        root.append(units)
+    root.append(default_experiment(experiment))
+    variables = ET.SubElement(root, "ModelVariables")
+    for name in layout.names:
+        variables.append(_scalar_variable(model, layout, name, substep))
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = ET.SubElement(structure, "Outputs")
+    for i, name in enumerate(model.outputs):
+        deps = [layout.vr(u) + 1 for j, u in enumerate(model.inputs) if model.feedthrough[i, j]]
+        ET.SubElement(outputs, "Unknown", index=str(layout.vr(name) + 1), dependencies=" ".join(map(str, deps)))
+    calculated = [n for n in model.outputs if layout.calculated(n)]
+    if calculated:
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for name in calculated:
+            ET.SubElement(initial, "Unknown", index=str(layout.vr(name) + 1))
+    return root
+
+
+def _build_description(ident: str, sources: list[str]) -> bytes:
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=ident)
+    fileset = ET.SubElement(config, "SourceFileSet", language="C99")
+    for name in sources:
+        ET.SubElement(fileset, "SourceFile", name=name)
+    ET.SubElement(config, "Library", name="m")
+    return to_bytes(root)
+
+
+def _build_doc(ident: str, sources: list[str]) -> bytes:
+    posix = " ".join([*FLAGS, *(f"sources/{s}" for s in sources), "-o", f"{ident}.so", "-lm"])
+    windows = " ".join(f"sources\\{s}" for s in sources)
+    return (f"Rebuilding the binary of {ident} (FMI 2.0 co-simulation)\n\n"
+            f"Unzip the FMU, then from its top folder:\n\n"
+            f"  Linux:   cc {posix}\n"
+            f"           mkdir -p binaries/linux64 && mv {ident}.so binaries/linux64/\n"
+            f"  macOS:   same command with -o {ident}.dylib, into binaries/darwin64/\n"
+            f"  Windows: cl /LD /O2 /I sources {windows} /Fe{ident}.dll\n"
+            f"           move {ident}.dll binaries\\win64\\\n\n"
+            f"The sources are plain C99 (CasADi-generated model code + the FMI 2 wrapper + FMI 2 headers);\n"
+            f"no other library than libm is needed. Then zip the folder again as {ident}.fmu.\n").encode()
+
+
+def export_fmi2_cs(model: Model, path: str | os.PathLike, experiment: Experiment = Experiment(),
+                   substep: float | None = None) -> Path:
+    """Write ``model`` as a self-contained FMI 2.0 co-simulation FMU at ``path`` and return the path.
+
+    ``substep`` is the default of the ``rk4_step`` parameter (``experiment.step_size`` if None).
+    """
+    check_exportable(model, reserved=(STEP_NAME,))
+    substep = experiment.step_size if substep is None else float(substep)
+    ident = identifier(model.name)
+    funs = casadi_functions(model, ident)
+    sources = [f"{ident}_model.c", f"{ident}.c"]
+    layout = Layout.of(model)
+    platform = fmi2_platform()
+    with tempfile.TemporaryDirectory(prefix="cosim-fmi2-") as tmp:
+        work = Path(tmp)
+        (work / "sources").mkdir()
+        gen = ca.CodeGenerator(f"{ident}_model.c", {"with_header": True})
+        for fun in funs:
+            gen.add(fun)
+        gen.generate(str(work / "sources") + os.sep)
+        for header in _HEADERS:
+            shutil.copy(fmi_header_dir() / header, work / "sources" / header)
+        entries = {f"sources/{p.name}": p.read_bytes() for p in sorted((work / "sources").iterdir())}
+        entries["sources/buildDescription.xml"] = _build_description(ident, sources)
+        entries["documentation/build.txt"] = _build_doc(ident, sources)
+        draft = {**entries, "sources/" + sources[1]: _render_wrapper(model, layout, ident, funs, "", substep).encode(),
+                 "modelDescription.xml": to_bytes(model_description(model, ident, sources, "", experiment, substep))}
+        token = guid(content_token(draft))
+        entries[f"sources/{sources[1]}"] = _render_wrapper(model, layout, ident, funs, token, substep).encode()
+        (work / "sources" / sources[1]).write_bytes(entries[f"sources/{sources[1]}"])
+        binary = platform_binary(platform, ident)
+        entries[binary] = compile_shared(work, [f"sources/{s}" for s in sources], Path(binary).name)
+    entries["modelDescription.xml"] = to_bytes(model_description(model, ident, sources, token, experiment, substep))
+    return write_archive(path, entries)
