@@ -7,7 +7,7 @@ exports a small CasADi DaeBuilder model as an FMI 3 ME FMU, working around CasAD
 
 from __future__ import annotations
 
-import re
+import contextlib
 import subprocess
 import zipfile
 from pathlib import Path
@@ -41,15 +41,15 @@ def build_fmu(name: str, out_dir: Path) -> Path:
 def build_casadi_fmu(out_dir: Path, name: str = "casadi_osc") -> Path:
     """Export a damped oscillator with an input as an FMI 3 ME FMU from CasADi's DaeBuilder.
 
-    der(p) = v, der(v) = -k*p - c*v + F, output y = p + d*F (direct feedthrough from F).
-    Works around CasADi 3.8: ``variableNamingConvention="structured"`` with flat names is
-    rewritten to ``flat``, and an event indicator is added (``fmi3GetEventIndicators`` with none
-    returns fatal), so the FMU is imported like any FMI 3 ME FMU.
+    der(p) = v, der(v) = -k*p - c*v + F, outputs p and y = p + d*F (feedthrough from F).
+    CasADi 3.8 writes ``variableNamingConvention="structured"`` with flat names such as
+    ``__assign__y__``; it is rewritten to ``flat``. Its ``fmi3GetEventIndicators`` returns fatal
+    with no indicators and ``fmi3CompletedIntegratorStep`` leaves its outputs unset; the importer
+    copes with both, so the generated C code is compiled unchanged.
     """
     import casadi as ca
 
-    out_dir = Path(out_dir)
-    work = out_dir / f"{name}_build"
+    work = Path(out_dir) / f"{name}_build"
     work.mkdir(parents=True, exist_ok=True)
     dae = ca.DaeBuilder(name)
     p = dae.add("p", "output", "continuous", {"start": 1.0})
@@ -58,37 +58,25 @@ def build_casadi_fmu(out_dir: Path, name: str = "casadi_osc") -> Path:
     c = dae.add("c", "parameter", "tunable", {"start": 0.5})
     d = dae.add("d", "parameter", "tunable", {"start": 0.25})
     F = dae.add("F", "input", "continuous", {"start": 0.0})
+    y = dae.add("y", "output", "continuous", {})
     dae.eq(dae.der(p), v)
     dae.eq(dae.der(v), -k * p - c * v + F)
-    y = dae.add("y", "output", "continuous")
     dae.eq(y, p + d * F)
-    files = dae.export_fmu({"fmu_dir": str(work)}) if _takes_options(dae) else dae.export_fmu()
-    del files
+    with contextlib.chdir(work):
+        files = dae.export_fmu({"no_warning": True, "with_serialization": False})
     xml = work / "modelDescription.xml"
-    text = xml.read_text()
-    text = text.replace('variableNamingConvention="structured"', 'variableNamingConvention="flat"')
-    xml.write_text(text)
-    return _compile_pack_fmi3(work, name, out_dir)
-
-
-def _takes_options(dae) -> bool:
-    return True
-
-
-def _compile_pack_fmi3(work: Path, name: str, out_dir: Path) -> Path:
-    sources = sorted(p for p in work.iterdir() if p.suffix == ".c")
+    xml.write_text(xml.read_text().replace('variableNamingConvention="structured"',
+                                           'variableNamingConvention="flat"'))
+    sources = [str(work / f) for f in files if f.endswith(".c")]
     lib = work / "binaries" / fmpy.platform_tuple / f"{name}{fmpy.sharedLibraryExtension}"
     lib.parent.mkdir(parents=True, exist_ok=True)
-    subprocess.run(
-        ["gcc", "-shared", "-fPIC", "-O2", f"-I{FMI_HEADERS}", f"-I{work}", *map(str, sources),
-         "-o", str(lib), "-lm"],
-        check=True, capture_output=True, text=True,
-    )
-    fmu = out_dir / f"{name}.fmu"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{FMI_HEADERS}", *sources, "-o", str(lib), "-lm"],
+                   check=True, capture_output=True, text=True)
+    fmu = Path(out_dir) / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
-        zf.write(work / "modelDescription.xml", "modelDescription.xml")
+        zf.write(xml, "modelDescription.xml")
         zf.write(lib, f"binaries/{fmpy.platform_tuple}/{lib.name}")
+        for local, archive in files.items():
+            if archive.startswith("sources/"):
+                zf.write(work / local, archive)
     return fmu
-
-
-__all__ = ["build_fmu", "build_casadi_fmu", "C_FMUS", "re"]

@@ -1,0 +1,326 @@
+"""A thin, low-overhead layer over one FMI 2.0 or 3.0 instance loaded with fmpy.
+
+fmpy loads the library and instantiates; the per-step calls go straight to the ctypes
+functions fmpy bound (``fmu.dll.fmi2DoStep`` ...) with preallocated arguments, and every
+status is checked here so an error names the block, the FMI function and the time.
+
+    api = open_instance(archive, "robot", kind="cs", log=on_message)
+    api.set_real(vr_array, n, value_array); api.do_step(t, h); api.get_real(...)
+"""
+
+from __future__ import annotations
+
+import ctypes
+from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_uint, c_void_p
+from typing import Any, Callable
+
+import numpy as np
+
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+class FMUError(RuntimeError):
+    """An FMI call returned a bad status (names the block, the function and the time)."""
+
+    def __init__(self, block: str, function: str, status: int, time: float, detail: str = "") -> None:
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+        text = f"FMU block {block!r}: {function} returned {label} at t={time:.9g}"
+        super().__init__(text + (f": {detail}" if detail else ""))
+        self.block, self.function, self.status, self.time = block, function, status, time
+
+
+LogSink = Callable[[str, str, int], None]  # (category, message, status)
+
+
+class Instance:
+    """One instantiated FMU. ``time`` is the instance's current time (used in messages)."""
+
+    def __init__(self, fmu: Any, block: str, version: int, kind: str) -> None:
+        self.fmu, self.block, self.version, self.kind = fmu, block, version, kind
+        self.c = fmu.component
+        self.time = 0.0
+        self.last_error = ""
+        self.alive = True
+
+    def check(self, function: str, status: int) -> None:
+        """Raise :class:`FMUError` when ``status`` is worse than Warning."""
+        if status > 1:
+            raise FMUError(self.block, function, status, self.time, self.last_error)
+
+    def free(self) -> None:
+        """Terminate and free the instance (idempotent)."""
+        if self.alive:
+            self.alive = False
+            self.fmu.freeInstance()
+
+
+def _array(ctype: Any, values: Any) -> Any:
+    values = list(values)
+    return (ctype * len(values))(*values)
+
+
+class Fmi2(Instance):
+    """FMI 2.0 instance: ``kind`` is ``"cs"`` or ``"me"``."""
+
+    def __init__(self, archive: Any, block: str, kind: str, log: LogSink, logging_on: bool) -> None:
+        from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+        from fmpy import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        md = archive.model_description
+        iface = md.coSimulation if kind == "cs" else md.modelExchange
+        cls = FMU2Slave if kind == "cs" else FMU2Model
+        fmu = cls(guid=md.guid, unzipDirectory=archive.unzip_dir, modelIdentifier=iface.modelIdentifier,
+                  instanceName=block)
+
+        def logger(env, name, status, category, message):  # noqa: ANN001 - ctypes callback
+            text = message.decode("utf-8", "replace")
+            if status > 1:
+                self.last_error = text
+            log(category.decode("utf-8", "replace"), text, status)
+
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._callbacks))
+        fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        super().__init__(fmu, block, 2, kind)
+        d = fmu.dll
+        self._get = {"Real": d.fmi2GetReal, "Integer": d.fmi2GetInteger, "Boolean": d.fmi2GetBoolean,
+                     "String": d.fmi2GetString}
+        self._set = {"Real": d.fmi2SetReal, "Integer": d.fmi2SetInteger, "Boolean": d.fmi2SetBoolean,
+                     "String": d.fmi2SetString}
+        self._ctype = {"Real": c_double, "Integer": c_int, "Boolean": c_int, "String": ctypes.c_char_p}
+        self._do_step = d.fmi2DoStep if kind == "cs" else None
+        self._dll = d
+        self._bool = c_int
+        self._event_info = None
+        if kind == "me":
+            from fmpy.fmi2 import fmi2EventInfo
+
+            self._event_info = fmi2EventInfo()
+            self._enter, self._term = c_int(0), c_int(0)
+
+    # -- setup --------------------------------------------------------------------------
+    def setup(self, t0: float, stop_time: float | None, tolerance: float | None) -> None:
+        self.time = t0
+        self.check("fmi2SetupExperiment", self._dll.fmi2SetupExperiment(
+            self.c, tolerance is not None, tolerance or 0.0, t0, stop_time is not None, stop_time or 0.0))
+
+    def enter_initialization(self) -> None:
+        self.check("fmi2EnterInitializationMode", self._dll.fmi2EnterInitializationMode(self.c))
+
+    def exit_initialization(self) -> None:
+        self.check("fmi2ExitInitializationMode", self._dll.fmi2ExitInitializationMode(self.c))
+
+    # -- values -------------------------------------------------------------------------
+    def buffers(self, type_: str, vrs: list[int]) -> tuple[Any, Any]:
+        """Preallocated ``(value references, values)`` ctypes arrays for ``type_``."""
+        return _array(c_uint, vrs), (self._ctype[type_] * len(vrs))()
+
+    def get(self, type_: str, vr: Any, values: Any) -> None:
+        self.check(f"fmi2Get{type_}", self._get[type_](self.c, vr, len(vr), values))
+
+    def set(self, type_: str, vr: Any, values: Any) -> None:
+        self.check(f"fmi2Set{type_}", self._set[type_](self.c, vr, len(vr), values))
+
+    # -- co-simulation ------------------------------------------------------------------
+    def do_step(self, t: float, h: float) -> None:
+        status = self._do_step(self.c, t, h, 1)
+        if status:
+            self.time = t
+            self.check("fmi2DoStep", status)
+        self.time = t + h
+
+    # -- model exchange -----------------------------------------------------------------
+    def set_time(self, t: float) -> None:
+        self.time = t
+        self.check("fmi2SetTime", self._dll.fmi2SetTime(self.c, t))
+
+    def set_x(self, x_ptr: Any, nx: int) -> None:
+        self.check("fmi2SetContinuousStates", self._dll.fmi2SetContinuousStates(self.c, x_ptr, nx))
+
+    def get_x(self, x_ptr: Any, nx: int) -> None:
+        self.check("fmi2GetContinuousStates", self._dll.fmi2GetContinuousStates(self.c, x_ptr, nx))
+
+    def get_dx(self, dx_ptr: Any, nx: int) -> None:
+        self.check("fmi2GetDerivatives", self._dll.fmi2GetDerivatives(self.c, dx_ptr, nx))
+
+    def get_z(self, z_ptr: Any, nz: int) -> None:
+        self.check("fmi2GetEventIndicators", self._dll.fmi2GetEventIndicators(self.c, z_ptr, nz))
+
+    def enter_event_mode(self) -> None:
+        self.check("fmi2EnterEventMode", self._dll.fmi2EnterEventMode(self.c))
+
+    def enter_continuous_mode(self) -> None:
+        self.check("fmi2EnterContinuousTimeMode", self._dll.fmi2EnterContinuousTimeMode(self.c))
+
+    def update_discrete(self) -> tuple[bool, bool, bool, float | None]:
+        """One event iteration: ``(again, terminate, states_changed, next_event_time)``."""
+        info = self._event_info
+        info.nextEventTimeDefined = 0
+        self.check("fmi2NewDiscreteStates", self._dll.fmi2NewDiscreteStates(self.c, byref(info)))
+        return (bool(info.newDiscreteStatesNeeded), bool(info.terminateSimulation),
+                bool(info.valuesOfContinuousStatesChanged),
+                info.nextEventTime if info.nextEventTimeDefined else None)
+
+    def completed_step(self) -> tuple[bool, bool]:
+        """``(enter_event_mode, terminate)`` after an accepted integrator step."""
+        self._enter.value = self._term.value = 0
+        self.check("fmi2CompletedIntegratorStep", self._dll.fmi2CompletedIntegratorStep(
+            self.c, 1, byref(self._enter), byref(self._term)))
+        return bool(self._enter.value), bool(self._term.value)
+
+    # -- state and derivatives ----------------------------------------------------------
+    def get_fmu_state(self) -> c_void_p:
+        state = c_void_p()
+        self.check("fmi2GetFMUstate", self._dll.fmi2GetFMUstate(self.c, byref(state)))
+        return state
+
+    def set_fmu_state(self, state: c_void_p) -> None:
+        self.check("fmi2SetFMUstate", self._dll.fmi2SetFMUstate(self.c, state))
+
+    def free_fmu_state(self, state: c_void_p) -> None:
+        if self.alive:
+            self.check("fmi2FreeFMUstate", self._dll.fmi2FreeFMUstate(self.c, byref(state)))
+
+    def directional(self, unknowns: list[int], knowns: list[int], seed: np.ndarray) -> np.ndarray:
+        out = (c_double * len(unknowns))()
+        self.check("fmi2GetDirectionalDerivative", self._dll.fmi2GetDirectionalDerivative(
+            self.c, _array(c_uint, unknowns), len(unknowns), _array(c_uint, knowns), len(knowns),
+            _array(c_double, seed), out))
+        return np.array(out)
+
+
+class Fmi3(Instance):
+    """FMI 3.0 instance: ``kind`` is ``"cs"`` or ``"me"``."""
+
+    def __init__(self, archive: Any, block: str, kind: str, log: LogSink, logging_on: bool) -> None:
+        from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+        md = archive.model_description
+        iface = md.coSimulation if kind == "cs" else md.modelExchange
+        cls = FMU3Slave if kind == "cs" else FMU3Model
+        fmu = cls(guid=md.guid, unzipDirectory=archive.unzip_dir, modelIdentifier=iface.modelIdentifier,
+                  instanceName=block)
+
+        def logger(env, status, category, message):  # noqa: ANN001 - ctypes callback
+            text = (message or b"").decode("utf-8", "replace")
+            if status > 1:
+                self.last_error = text
+            log((category or b"").decode("utf-8", "replace"), text, status)
+
+        fmu.instantiate(loggingOn=logging_on, logMessage=logger)
+        super().__init__(fmu, block, 3, kind)
+        d = fmu.dll
+        self._dll = d
+        names = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+        self._get = {k: getattr(d, f"fmi3Get{v}") for k, v in names.items()}
+        self._set = {k: getattr(d, f"fmi3Set{v}") for k, v in names.items()}
+        self._fname = names
+        self._ctype = {"Real": c_double, "Integer": c_int32, "Boolean": c_bool, "String": ctypes.c_char_p}
+        self._flags = [c_bool(False) for _ in range(5)]
+        self._t_out = c_double(0.0)
+        self._t0, self._stop, self._tol = 0.0, None, None
+
+    def setup(self, t0: float, stop_time: float | None, tolerance: float | None) -> None:
+        self.time, self._t0, self._stop, self._tol = t0, t0, stop_time, tolerance
+
+    def enter_initialization(self) -> None:
+        self.check("fmi3EnterInitializationMode", self._dll.fmi3EnterInitializationMode(
+            self.c, self._tol is not None, self._tol or 0.0, self._t0, self._stop is not None, self._stop or 0.0))
+
+    def exit_initialization(self) -> None:
+        self.check("fmi3ExitInitializationMode", self._dll.fmi3ExitInitializationMode(self.c))
+
+    def buffers(self, type_: str, vrs: list[int]) -> tuple[Any, Any]:
+        return _array(c_uint, vrs), (self._ctype[type_] * len(vrs))()
+
+    def get(self, type_: str, vr: Any, values: Any) -> None:
+        self.check(f"fmi3Get{self._fname[type_]}", self._get[type_](self.c, vr, len(vr), values, len(values)))
+
+    def set(self, type_: str, vr: Any, values: Any) -> None:
+        self.check(f"fmi3Set{self._fname[type_]}", self._set[type_](self.c, vr, len(vr), values, len(values)))
+
+    def do_step(self, t: float, h: float) -> None:
+        f = self._flags
+        status = self._dll.fmi3DoStep(self.c, t, h, True, byref(f[0]), byref(f[1]), byref(f[2]),
+                                      byref(self._t_out))
+        if status:
+            self.time = t
+            self.check("fmi3DoStep", status)
+        self.time = t + h
+
+    def set_time(self, t: float) -> None:
+        self.time = t
+        self.check("fmi3SetTime", self._dll.fmi3SetTime(self.c, t))
+
+    def set_x(self, x_ptr: Any, nx: int) -> None:
+        self.check("fmi3SetContinuousStates", self._dll.fmi3SetContinuousStates(self.c, x_ptr, nx))
+
+    def get_x(self, x_ptr: Any, nx: int) -> None:
+        self.check("fmi3GetContinuousStates", self._dll.fmi3GetContinuousStates(self.c, x_ptr, nx))
+
+    def get_dx(self, dx_ptr: Any, nx: int) -> None:
+        self.check("fmi3GetContinuousStateDerivatives",
+                   self._dll.fmi3GetContinuousStateDerivatives(self.c, dx_ptr, nx))
+
+    def get_z(self, z_ptr: Any, nz: int) -> None:
+        self.check("fmi3GetEventIndicators", self._dll.fmi3GetEventIndicators(self.c, z_ptr, nz))
+
+    def enter_event_mode(self) -> None:
+        self.check("fmi3EnterEventMode", self._dll.fmi3EnterEventMode(self.c))
+
+    def enter_continuous_mode(self) -> None:
+        self.check("fmi3EnterContinuousTimeMode", self._dll.fmi3EnterContinuousTimeMode(self.c))
+
+    def update_discrete(self) -> tuple[bool, bool, bool, float | None]:
+        f = self._flags
+        for flag in f:
+            flag.value = False
+        self.check("fmi3UpdateDiscreteStates", self._dll.fmi3UpdateDiscreteStates(
+            self.c, byref(f[0]), byref(f[1]), byref(f[2]), byref(f[3]), byref(f[4]), byref(self._t_out)))
+        return f[0].value, f[1].value, f[3].value, self._t_out.value if f[4].value else None
+
+    def completed_step(self) -> tuple[bool, bool]:
+        # CasADi 3.8 leaves both outputs unset, so they are cleared before the call
+        f = self._flags
+        f[0].value = f[1].value = False
+        self.check("fmi3CompletedIntegratorStep", self._dll.fmi3CompletedIntegratorStep(
+            self.c, True, byref(f[0]), byref(f[1])))
+        return f[0].value, f[1].value
+
+    def get_fmu_state(self) -> c_void_p:
+        state = c_void_p()
+        self.check("fmi3GetFMUState", self._dll.fmi3GetFMUState(self.c, byref(state)))
+        return state
+
+    def set_fmu_state(self, state: c_void_p) -> None:
+        self.check("fmi3SetFMUState", self._dll.fmi3SetFMUState(self.c, state))
+
+    def free_fmu_state(self, state: c_void_p) -> None:
+        if self.alive:
+            self.check("fmi3FreeFMUState", self._dll.fmi3FreeFMUState(self.c, byref(state)))
+
+    def directional(self, unknowns: list[int], knowns: list[int], seed: np.ndarray) -> np.ndarray:
+        out = (c_double * len(unknowns))()
+        self.check("fmi3GetDirectionalDerivative", self._dll.fmi3GetDirectionalDerivative(
+            self.c, _array(c_uint, unknowns), len(unknowns), _array(c_uint, knowns), len(knowns),
+            _array(c_double, seed), len(seed), out, len(unknowns)))
+        return np.array(out)
+
+
+def open_instance(archive: Any, block: str, kind: str, log: LogSink, logging_on: bool = False) -> Fmi2 | Fmi3:
+    """Instantiate ``archive``'s FMU as ``kind`` (``"cs"``/``"me"``) under the name ``block``."""
+    cls = Fmi2 if archive.model_description.fmiVersion.startswith("2") else Fmi3
+    return cls(archive, block, kind, log, logging_on)
+
+
+def pointer(array: np.ndarray) -> Any:
+    """A ctypes ``double*`` to a contiguous float64 numpy array (kept valid by the array)."""
+    return array.ctypes.data_as(POINTER(c_double))
+
+
+__all__ = ["FMUError", "Fmi2", "Fmi3", "Instance", "open_instance", "pointer"]

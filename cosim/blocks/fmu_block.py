@@ -1,0 +1,406 @@
+"""Any FMI 2.0 or 3.0 FMU, co-simulation or model exchange, as a block.
+
+    plant = FMUBlock("robot", "ddr.fmu", params={"r": 0.05}, start={"theta": 0.3})
+    state = plant.initialize(RunInfo(t0=0.0, stop_time=10.0, step=1e-3))
+    state = plant.advance(0.0, 1e-3, state, {"wR": 1.0, "wL": 0.5})
+    plant.outputs_at(1e-3, state, {"wR": 1.0, "wL": 0.5})      # {"x": ..., "y": ..., "theta": ...}
+
+The archive is extracted once (:func:`load_fmu`) and instantiated once per run under the
+block's name, so several blocks (and runs) of one FMU coexist. Ports come from the variables'
+causality, per-output feedthrough from the ModelStructure, ``can_rollback`` from
+canGetAndSetFMUstate. A co-simulation FMU's :meth:`~FMUBlock.advance` is doStep; a
+model-exchange FMU is integrated by :mod:`cosim.blocks.fmu_me` with its events.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import shutil
+import weakref
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from cosim.blocks.base import Block, LogMessage, Parameter, Port, PortType, RunInfo
+from cosim.blocks.fmu_api import FMUError, Instance, open_instance
+from cosim.blocks.fmu_me import MEIntegrator
+
+_PORT_TYPE = {"Real": PortType.REAL, "Float64": PortType.REAL, "Float32": PortType.REAL,
+              "Integer": PortType.INTEGER, "Enumeration": PortType.INTEGER, "Int32": PortType.INTEGER,
+              "Int8": PortType.INTEGER, "UInt8": PortType.INTEGER, "Int16": PortType.INTEGER,
+              "UInt16": PortType.INTEGER, "UInt32": PortType.INTEGER, "Int64": PortType.INTEGER,
+              "UInt64": PortType.INTEGER, "Boolean": PortType.BOOLEAN, "String": PortType.STRING}
+_GROUPS = ("Real", "Integer", "Boolean", "String")  # API groups, in the order values are exchanged
+
+
+@dataclass(frozen=True)
+class FMUArchive:
+    """An extracted FMU: its parsed model description and the folder it was unpacked into."""
+
+    path: Path
+    model_description: Any
+    unzip_dir: str
+    provides_directional_derivatives: dict[str, bool]  # per interface ("cs", "me")
+
+    @property
+    def name(self) -> str:
+        return self.model_description.modelName
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """Interfaces the FMU implements, ``"cs"`` first."""
+        md = self.model_description
+        return tuple(k for k, i in (("cs", md.coSimulation), ("me", md.modelExchange)) if i is not None)
+
+
+def load_fmu(path: str | os.PathLike) -> FMUArchive:
+    """Read and extract an ``.fmu`` once (cached by path, size and modification time)."""
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise FileNotFoundError(f"FMU file {str(path)!r} not found")
+    st = path.stat()
+    return _load(path, st.st_size, st.st_mtime_ns)
+
+
+@lru_cache(maxsize=32)
+def _load(path: Path, size: int, mtime: int) -> FMUArchive:
+    from fmpy import extract, read_model_description
+
+    md = read_model_description(str(path), validate=False)
+    if not md.fmiVersion.startswith(("2", "3")):
+        raise ValueError(f"FMU {path.name!r}: FMI {md.fmiVersion} is not supported (expected 2.0 or 3.0)")
+    with zipfile.ZipFile(path) as zf:  # fmpy does not read FMI 3's providesDirectionalDerivatives
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    attribute = "providesDirectionalDerivative" + ("" if md.fmiVersion.startswith("2") else "s")
+    dirder = {k: (root.find(tag) is not None and root.find(tag).get(attribute) in {"true", "1"})
+              for k, tag in (("cs", "CoSimulation"), ("me", "ModelExchange"))}
+    unzip_dir = extract(str(path))
+    archive = FMUArchive(path, md, unzip_dir, dirder)
+    weakref.finalize(archive, shutil.rmtree, unzip_dir, True)
+    return archive
+
+
+def _near_miss(block: str, fmu: str, what: str, name: str, known: Sequence[str]) -> ValueError:
+    close = difflib.get_close_matches(name, list(known), n=3)
+    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    return ValueError(f"FMU block {block!r} ({fmu}): no {what} {name!r}{hint}")
+
+
+def _group(variable: Any) -> str:
+    port = _PORT_TYPE.get(variable.type)
+    if port is None:
+        raise ValueError(f"variable {variable.name!r} has unsupported type {variable.type}")
+    return port.value
+
+
+def _start(variable: Any) -> Any:
+    if variable.start is None:
+        return None
+    port = _PORT_TYPE[variable.type]
+    if port is PortType.BOOLEAN and isinstance(variable.start, str):
+        return variable.start.strip().lower() in {"true", "1"}
+    return port.coerce(variable.start)
+
+
+@dataclass
+class _Group:
+    """Preallocated ctypes buffers for the variables of one base type, in port order."""
+
+    type: str
+    names: tuple[str, ...]
+    vr: Any
+    values: Any
+
+
+@dataclass
+class FMURun:
+    """The run-time state of one FMU block: the FMU instance and what the block keeps beside it."""
+
+    instance: Instance
+    inputs: tuple[_Group, ...]
+    outputs: tuple[_Group, ...]
+    messages: list[LogMessage] = field(default_factory=list)
+    me: MEIntegrator | None = None
+    cached: dict[str, Any] | None = None  # outputs since the last step (no-feedthrough FMUs)
+
+    @property
+    def time(self) -> float:
+        return self.instance.time
+
+
+@dataclass
+class FMUSnapshot:
+    """A saved FMU state (freed with the snapshot) and the block-side data beside it."""
+
+    fmu_state: Any
+    time: float
+    me: Any = None
+
+
+class FMUBlock(Block):
+    """An FMU as a block; see the module docstring.
+
+    ``params`` sets parameters and ``start`` start values (states, inputs, any variable with
+    an exact or approximate start) by name before initialization; ``inputs`` gives defaults
+    for unconnected inputs. ``kind`` picks ``"cs"`` or ``"me"`` when the FMU has both (default
+    co-simulation). Model exchange: RK4 with ``substeps`` internal steps per communication
+    step (at most ``max_step`` long), or ``integrator="solve_ivp"`` (scipy, ``rtol``); state
+    events located to ``event_tolerance`` in time. ``logging`` turns on the FMU's debug log.
+    """
+
+    kind = "fmu"
+
+    def __init__(self, name: str, fmu: str | os.PathLike | FMUArchive, params: Mapping[str, Any] | None = None,
+                 start: Mapping[str, Any] | None = None, inputs: Mapping[str, Any] | None = None,
+                 kind: str | None = None, substeps: int = 1, max_step: float | None = None,
+                 integrator: str = "rk4", rtol: float = 1e-8, event_tolerance: float = 1e-12,
+                 logging: bool = False) -> None:
+        archive = fmu if isinstance(fmu, FMUArchive) else load_fmu(fmu)
+        md = archive.model_description
+        self.archive, self.fmu_name = archive, f"{archive.path.name}"
+        label = self.fmu_name
+        if kind is None:
+            kind = archive.kinds[0]
+        if kind not in archive.kinds:
+            raise ValueError(f"FMU block {name!r} ({label}): kind {kind!r} not provided; "
+                             f"the FMU implements {', '.join(archive.kinds)}")
+        if integrator not in ("rk4", "solve_ivp"):
+            raise ValueError(f"FMU block {name!r}: integrator must be 'rk4' or 'solve_ivp', got {integrator!r}")
+        if substeps < 1 or (max_step is not None and not max_step > 0):
+            raise ValueError(f"FMU block {name!r}: expected substeps >= 1 and max_step > 0, "
+                             f"got {substeps} and {max_step}")
+        self.fmi_kind = kind
+        self.substeps, self.max_step, self.integrator = int(substeps), max_step, integrator
+        self.rtol, self.event_tolerance, self.logging = rtol, event_tolerance, logging
+        variables = [v for v in md.modelVariables if v.causality != "independent"]
+        self.variables: dict[str, Any] = {v.name: v for v in variables}
+        self.values = self._checked_values(name, label, params or {}, start or {})
+        in_vars = [v for v in variables if v.causality == "input"]
+        for key in inputs or {}:
+            if key not in {v.name for v in in_vars}:
+                raise _near_miss(name, label, "input", key, [v.name for v in in_vars])
+        defaults = {v.name: (inputs or {}).get(v.name, self.values.get(v.name, _start(v))) for v in in_vars}
+        in_ports = [Port(v.name, _PORT_TYPE[v.type], v.unit or "", _coerce(v, defaults[v.name]),
+                         v.description or "") for v in in_vars]
+        out_vars = [v for v in variables if v.causality == "output"]
+        for v in in_vars + out_vars:
+            if v.dimensions:
+                raise ValueError(f"FMU block {name!r} ({label}): array variable {v.name!r} is not supported")
+        out_ports = [Port(v.name, _PORT_TYPE[v.type], v.unit or "", None, v.description or "") for v in out_vars]
+        pars = [Parameter(v.name, self.values.get(v.name, _start(v)), _PORT_TYPE[v.type], v.unit or "",
+                          v.description or "") for v in variables if v.causality == "parameter"]
+        input_names = {v.name for v in in_vars}
+        feed = {u.variable.name: (input_names if u.dependencies is None
+                                  else {d.name for d in u.dependencies if d.name in input_names})
+                for u in md.outputs}
+        iface = md.coSimulation if kind == "cs" else md.modelExchange
+        super().__init__(name, in_ports, out_ports, pars, feed, can_rollback=bool(iface.canGetAndSetFMUstate))
+        self._dirder = archive.provides_directional_derivatives[kind]
+        self._feeds = any(self.feedthrough.values())
+
+    # -- declarations -------------------------------------------------------------------
+    def _checked_values(self, name: str, label: str, params: Mapping[str, Any],
+                        start: Mapping[str, Any]) -> dict[str, Any]:
+        values: dict[str, Any] = {}
+        parameters = [n for n, v in self.variables.items() if v.causality == "parameter"]
+        for key, value in params.items():
+            if key not in parameters:
+                raise _near_miss(name, label, "parameter", key, parameters)
+            values[key] = value
+        settable = [n for n, v in self.variables.items()
+                    if v.causality not in ("parameter", "calculatedParameter")
+                    and (v.causality == "input" or v.initial in ("exact", "approx"))]
+        for key, value in start.items():
+            if key not in settable:
+                if key in self.variables:
+                    v = self.variables[key]
+                    raise ValueError(f"FMU block {name!r} ({label}): variable {key!r} (causality "
+                                     f"{v.causality}, initial {v.initial}) has no settable start value"
+                                     + ("; set parameters with params=" if v.causality == "parameter" else ""))
+                raise _near_miss(name, label, "variable with a start value", key, settable)
+            values[key] = value
+        for key, value in values.items():
+            v = self.variables[key]
+            if v.variability == "constant":
+                raise ValueError(f"FMU block {name!r} ({label}): variable {key!r} is constant")
+            try:
+                values[key] = _coerce(v, value)
+            except (TypeError, ValueError):
+                raise ValueError(f"FMU block {name!r} ({label}): variable {key!r} expects a "
+                                 f"{_PORT_TYPE[v.type].value} value, got {value!r}") from None
+        return values
+
+    @property
+    def provides_directional_derivatives(self) -> bool:
+        return self._dirder
+
+    # -- run ----------------------------------------------------------------------------
+    def initialize(self, info: RunInfo) -> FMURun:
+        holder: list[FMURun] = []
+
+        def on_message(category: str, text: str, status: int) -> None:
+            message = LogMessage(float(holder[0].instance.time if holder else info.t0), self.name, category, text)
+            info.log(message)
+            if holder:
+                holder[0].messages.append(message)
+            else:
+                early.append(message)
+
+        early: list[LogMessage] = []
+        inst = open_instance(self.archive, self.name, self.fmi_kind, on_message, self.logging)
+        run = FMURun(inst, self._groups(inst, list(self.inputs)), self._groups(inst, list(self.outputs)))
+        holder.append(run)
+        run.messages.extend(early)
+        try:
+            inst.setup(info.t0, info.stop_time, info.tolerance)
+            self._set_values(inst, {k: v for k, v in self.values.items() if k not in self.inputs})
+            inst.enter_initialization()
+            self._set_values(inst, {k: v for k, v in self.input_defaults().items() if v is not None})
+            inst.exit_initialization()
+            if self.fmi_kind == "me":
+                run.me = MEIntegrator(self, inst, info.t0)
+        except Exception:
+            inst.free()
+            raise
+        return run
+
+    def _groups(self, inst: Instance, names: list[str]) -> tuple[_Group, ...]:
+        groups = []
+        for type_ in _GROUPS:
+            members = [n for n in names if _group(self.variables[n]) == type_]
+            if members:
+                vr, values = inst.buffers(type_, [self.variables[n].valueReference for n in members])
+                groups.append(_Group(type_, tuple(members), vr, values))
+        return tuple(groups)
+
+    def _set_values(self, inst: Instance, values: Mapping[str, Any]) -> None:
+        by_type: dict[str, list[str]] = {}
+        for key in values:
+            by_type.setdefault(_group(self.variables[key]), []).append(key)
+        for type_, keys in by_type.items():
+            vr, buf = inst.buffers(type_, [self.variables[k].valueReference for k in keys])
+            for i, k in enumerate(keys):
+                buf[i] = values[k].encode("utf-8") if type_ == "String" else values[k]
+            inst.set(type_, vr, buf)
+
+    def _set_inputs(self, run: FMURun, inputs: Mapping[str, Any]) -> None:
+        inst = run.instance
+        for g in run.inputs:
+            values = g.values
+            if g.type == "String":
+                for i, n in enumerate(g.names):
+                    values[i] = str(inputs[n]).encode("utf-8")
+            else:
+                for i, n in enumerate(g.names):
+                    values[i] = inputs[n]
+            inst.set(g.type, g.vr, values)
+
+    def outputs_at(self, t: float, state: FMURun, inputs: Mapping[str, Any]) -> dict[str, Any]:
+        if state.cached is not None:
+            return dict(state.cached)
+        inst = state.instance
+        if self._feeds:
+            self._set_inputs(state, inputs)
+        out: dict[str, Any] = {}
+        for g in state.outputs:
+            inst.get(g.type, g.vr, g.values)
+            if g.type == "Real":
+                values = g.values[:]
+                if not all(map(math.isfinite, values)):
+                    bad = next(n for n, v in zip(g.names, values) if not math.isfinite(v))
+                    raise FloatingPointError(f"FMU block {self.name!r}: output {bad!r} is "
+                                             f"{out.get(bad, values[g.names.index(bad)])} at t={t:.9g}")
+            elif g.type == "String":
+                values = [v.decode("utf-8") for v in g.values]
+            elif g.type == "Boolean":
+                values = [bool(v) for v in g.values]
+            else:
+                values = g.values[:]
+            out.update(zip(g.names, values))
+        if not self._feeds:
+            state.cached = out
+            return dict(out)
+        return out
+
+    def advance(self, t: float, h: float, state: FMURun, inputs: Mapping[str, Any]) -> FMURun:
+        self._set_inputs(state, inputs)
+        state.cached = None
+        if state.me is None:
+            state.instance.do_step(t, h)
+        else:
+            state.me.advance(t, h)
+        return state
+
+    def get_state(self, state: FMURun) -> FMUSnapshot:
+        super().get_state(state)
+        inst = state.instance
+        fmu_state = inst.get_fmu_state()
+        snap = FMUSnapshot(fmu_state, inst.time, state.me.save() if state.me else None)
+        weakref.finalize(snap, inst.free_fmu_state, fmu_state)
+        return snap
+
+    def set_state(self, state: FMURun, snapshot: FMUSnapshot) -> FMURun:
+        super().set_state(state, snapshot)
+        state.instance.set_fmu_state(snapshot.fmu_state)
+        state.instance.time = snapshot.time
+        state.cached = None
+        if state.me is not None:
+            state.me.restore(snapshot.me)
+        return state
+
+    def terminate(self, state: FMURun) -> None:
+        state.instance.free()
+
+    # -- derivatives --------------------------------------------------------------------
+    def jacobian(self, state: FMURun, of: Sequence[str] | None = None, wrt: Sequence[str] | None = None,
+                 inputs: Mapping[str, Any] | None = None) -> np.ndarray:
+        """d ``of`` / d ``wrt`` (default: Real outputs by Real inputs) at the FMU's current point,
+        after setting ``inputs``, from fmiGetDirectionalDerivative (one column per ``wrt``)."""
+        if not self._dirder:
+            raise ValueError(f"FMU block {self.name!r} ({self.fmu_name}) does not provide directional derivatives")
+        reals = {n for n, p in {**self.inputs, **self.outputs}.items() if p.type is PortType.REAL}
+        of = list(of if of is not None else [n for n in self.outputs if n in reals])
+        wrt = list(wrt if wrt is not None else [n for n in self.inputs if n in reals])
+        for names in (of, wrt):
+            for n in names:
+                if n not in self.variables or _group(self.variables[n]) != "Real":
+                    raise _near_miss(self.name, self.fmu_name, "Real variable", n, sorted(reals))
+        if inputs:
+            self._set_inputs(state, {**self.input_defaults(), **inputs})
+            state.cached = None
+        unknowns = [self.variables[n].valueReference for n in of]
+        knowns = [self.variables[n].valueReference for n in wrt]
+        jac = np.empty((len(of), len(wrt)))
+        for j in range(len(wrt)):
+            seed = np.zeros(len(wrt))
+            seed[j] = 1.0
+            jac[:, j] = state.instance.directional(unknowns, knowns, seed)
+        return jac
+
+    def directional_derivative(self, t: float, state: FMURun, inputs: Mapping[str, Any],
+                               seed: Mapping[str, float]) -> dict[str, float]:
+        wrt = [n for n in seed]
+        of = [n for n, p in self.outputs.items() if p.type is PortType.REAL]
+        jac = self.jacobian(state, of, wrt, inputs)
+        return dict(zip(of, (jac @ np.array([float(seed[n]) for n in wrt])).tolist()))
+
+
+def _coerce(variable: Any, value: Any) -> Any:
+    if value is None:
+        return None
+    port = _PORT_TYPE[variable.type]
+    if port is PortType.REAL and isinstance(value, str):
+        raise ValueError(value)
+    if port is PortType.BOOLEAN and not isinstance(value, (bool, int, np.bool_)):
+        raise ValueError(value)
+    return port.coerce(value)
+
+
+__all__ = ["FMUArchive", "FMUBlock", "FMUError", "FMURun", "FMUSnapshot", "load_fmu"]
