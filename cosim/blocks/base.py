@@ -208,6 +208,11 @@ class Block:
         """The block's equations as CasADi functions (native blocks only)."""
         raise NotImplementedError(f"block {self.name!r} ({self.kind}) has no symbolic form")
 
+    def symbolic(self, step: float) -> SymbolicBlock:
+        """:meth:`to_casadi` for a run with communication step ``step`` (a delay's buffer
+        length depends on it); the fused path calls this."""
+        return self.to_casadi()
+
     def continuous_state_names(self, state: Any) -> tuple[str, ...]:
         """Names of the continuous states recorded in results (native models)."""
         return ()

@@ -274,7 +274,6 @@ class Delay(_Signal):
         super().__init__(name, [Port(n) for n in ins], [Port(n) for n in outs],
                          [Parameter("delay", float(delay)), Parameter("initial", float(initial))], {})
         self.delay, self.initial = float(delay), float(initial)
-        self._nd = 1  # buffer length in steps; fixed by the run's step in initialize / for_step
         self._build()
 
     def steps_for(self, step: float) -> int:
@@ -299,11 +298,11 @@ class Delay(_Signal):
         u = np.array([[float(inputs[n]) for n in self.inputs]])
         return (step, np.vstack([buf[1:], u]))
 
-    def symbolic_for(self, step: float) -> SymbolicBlock:
+    def symbolic(self, step: float) -> SymbolicBlock:
         """Symbolic form with the buffer as discrete states (oldest first) for step ``step``."""
         nu, n = len(self.inputs), self.steps_for(step)
         return _symbolic(nu, lambda t, u, p, w, d: d[:nu], nd=n * nu, d0=[self.initial] * (n * nu),
                          g_fun=lambda t, u, p, w, d: ca.vertcat(d[nu:], u))
 
     def to_casadi(self) -> SymbolicBlock:
-        return self.symbolic_for(self.delay)  # one-step buffer; the master uses symbolic_for(step)
+        return self.symbolic(self.delay)  # a one-step buffer; runs use symbolic(step)

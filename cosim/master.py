@@ -1,0 +1,240 @@
+"""Stepping algorithms for a System.
+
+* ``jacobi`` / ``gauss_seidel``: fixed communication step; every block's inputs are held
+  over a step (Gauss-Seidel: blocks in dependency order, each seeing the outputs already
+  advanced). An all-native system runs the same algorithm as one compiled CasADi step
+  function over chunks of steps (``Settings.compiled``), else block by block in Python.
+* ``variable``: error-controlled communication step by step doubling (one step h against
+  two steps h/2), rolled back through the blocks' get/set state.
+* the fused path (:func:`run_fused`): the closed loop as one ODE, RK4 via mapaccum.
+
+A row with NaN/inf, or a value outside its declared bound, stops the run: the Result keeps
+every row before it and ``stopped`` names the block, the variable and the time.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from cosim.blocks.base import LogMessage, PortType, RunInfo
+from cosim.errors import RollbackError
+from cosim.results import Result
+from cosim.system import System, SystemState
+
+if TYPE_CHECKING:
+    from cosim.simulate import Settings
+
+
+class _Recorder:
+    """Rows of (time, outputs, states) with the divergence check."""
+
+    def __init__(self, system: System, state: SystemState, check_bounds: bool) -> None:
+        self.system = system
+        self.outputs = list(system.outputs)
+        self.states = [s for s in system.continuous_state_names(state) if s not in system.outputs]
+        self.columns = self.outputs + self.states
+        self.state_index = [i for i, s in enumerate(system.continuous_state_names(state)) if s not in system.outputs]
+        self.real = np.array([system.outputs[c].type == PortType.REAL for c in self.outputs] + [True] * len(self.states))
+        self.lower = np.full(len(self.columns), -np.inf)
+        self.upper = np.full(len(self.columns), np.inf)
+        if check_bounds:
+            for i, c in enumerate(self.columns):
+                lo, hi = system.bounds.get(c, (None, None))
+                self.lower[i] = -np.inf if lo is None else lo
+                self.upper[i] = np.inf if hi is None else hi
+        self.times: list[float] = []
+        self.rows: list[list[Any]] = []
+
+    def values(self, state: SystemState) -> list[Any]:
+        out = [state.outputs[b][o] for b, blk in self.system.blocks.items() for o in blk.outputs]
+        if self.states:
+            xs = self.system.continuous_state_values(state)
+            out += [float(xs[i]) for i in self.state_index]
+        return out
+
+    def problem(self, times: np.ndarray, rows: np.ndarray) -> tuple[int, str] | None:
+        """First (row index, message) of a non-finite or out-of-bound real value, or None."""
+        real = rows[:, self.real].astype(float) if rows.dtype == object else rows[:, self.real]
+        bad = ~np.isfinite(real) | (real < self.lower[self.real]) | (real > self.upper[self.real])
+        if not bad.any():
+            return None
+        k = int(np.flatnonzero(bad.any(axis=1))[0])
+        j = int(np.flatnonzero(bad[k])[0])
+        column = np.array(self.columns)[self.real][j]
+        block, var = column.rsplit(".", 1)
+        value = real[k, j]
+        lo, hi = self.lower[self.real][j], self.upper[self.real][j]
+        why = "is not finite" if not np.isfinite(value) else f"left its declared bounds [{lo:g}, {hi:g}]"
+        return k, f"block {block!r}, variable {var!r} = {value!r} {why} at t={times[k]:.10g}"
+
+    def frame(self, times, rows) -> pd.DataFrame:
+        data = {"time": np.asarray(times, dtype=float)}
+        rows = np.asarray(rows, dtype=object if not self.real.all() else float).reshape(len(times), len(self.columns))
+        for i, c in enumerate(self.columns):
+            data[c] = rows[:, i].astype(float) if self.real[i] else rows[:, i]
+        return pd.DataFrame(data)
+
+
+def _run_info(settings: "Settings", messages: list[LogMessage]) -> RunInfo:
+    return RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
+                   tolerance=settings.rtol, log=messages.append)
+
+
+def _external(system: System) -> dict[str, Any]:
+    ext = {}
+    for n, port in system.inputs.items():
+        if port.default is None:
+            raise ValueError(f"system {system.name!r}: input {n!r} has no default value; a simulated system "
+                             "needs every system input to have one")
+        ext[n] = port.default
+    return ext
+
+
+def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None) -> Result:
+    if stopped:
+        messages.append(LogMessage(float(times[-1]) if len(times) else math.nan, stopped.split("'")[1],
+                                   "error", stopped))
+    return Result(rec.frame(times, rows), messages, stopped, stats)
+
+
+def run_blocks(system: System, settings: "Settings") -> Result:
+    """Fixed-step Jacobi or Gauss-Seidel, block by block (or compiled when all native)."""
+    if system.is_native and settings.compiled:
+        return _run_compiled(system, settings)
+    messages: list[LogMessage] = []
+    info = _run_info(settings, messages)
+    ext = _external(system)
+    state = system.start(info)
+    state = SystemState(state.states, system.evaluate(info.t0, state.states, ext, {}))
+    rec = _Recorder(system, state, settings.check_bounds)
+    n, h, t0 = settings.steps, settings.step, settings.start_time
+    times, rows = [t0], [rec.values(state)]
+    stopped = None
+    with tqdm(total=n, disable=not settings.progress, unit="step", desc=system.name) as bar:
+        for k in range(n):
+            found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
+            if found:
+                stopped = found[1]
+                times.pop(), rows.pop()
+                break
+            state = system.step(t0 + k * h, h, state, ext, settings.algorithm)
+            times.append(t0 + (k + 1) * h)
+            rows.append(rec.values(state))
+            bar.update(1)
+        else:
+            found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
+            if found:
+                stopped = found[1]
+                times.pop(), rows.pop()
+    system.terminate(state)
+    return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped)
+
+
+def _run_steps(system: System, settings: "Settings", step_function) -> Result:
+    """Run a compiled step function (fused or co-simulation step) over the whole horizon."""
+    from cosim.fused import Runner
+
+    messages: list[LogMessage] = []
+    info = _run_info(settings, messages)
+    ext = _external(system)
+    sym = step_function.sym
+    state = system.start(info)
+    rec = _Recorder(system, SystemState(state.states, {}), settings.check_bounds)
+    n, t0 = settings.steps, settings.start_time
+    u = np.array([float(ext[k]) for k in system.inputs])
+    w = sym.samples(t0, settings.step, n + 2)
+    carry0 = np.concatenate([sym.x0, sym.d0])
+    runner = Runner(step_function, chunk=min(settings.chunk, n + 1), compile=settings.compile_c)
+    found: list[tuple[int, str]] = []
+    done = [0]
+    with tqdm(total=n, disable=not settings.progress, unit="step", desc=system.name) as bar:
+        def on_chunk(times: np.ndarray, rows: np.ndarray) -> bool:
+            issue = rec.problem(times, rows[:, rec_cols])
+            bar.update(len(times))
+            if issue:
+                found.append((done[0] + issue[0], issue[1]))
+                return False
+            done[0] += len(times)
+            return True
+
+        names = list(system.outputs) + list(sym.states)
+        rec_cols = [names.index(c) for c in rec.columns]
+        rows, _ = runner.run(carry0, t0, n + 1, u, sym.p0, w, on_chunk)
+    rows = rows[:, rec_cols]
+    times = t0 + np.arange(rows.shape[0]) * settings.step
+    stopped = None
+    if found:
+        k, stopped = found[0]
+        rows, times = rows[:k], times[:k]
+    return _finish(rec, times, rows, messages, {"steps": max(len(times) - 1, 0)}, stopped)
+
+
+def _run_compiled(system: System, settings: "Settings") -> Result:
+    from cosim.fused import cosim_step
+
+    return _run_steps(system, settings, cosim_step(system, settings.step, settings.algorithm))
+
+
+def run_fused(system: System, settings: "Settings") -> Result:
+    """The closed loop as one CasADi ODE, ``settings.substeps`` RK4 steps per step, via mapaccum."""
+    from cosim.fused import fused_step
+
+    return _run_steps(system, settings, fused_step(system, settings.step, settings.substeps))
+
+
+def run_variable(system: System, settings: "Settings") -> Result:
+    """Error-controlled communication step (step doubling, first-order estimate) with rollback."""
+    blockers = [n for n, b in system.blocks.items() if not b.can_rollback]
+    if blockers:
+        raise RollbackError(f"algorithm 'variable' needs every block to save and restore its state; "
+                            f"block(s) {', '.join(map(repr, blockers))} cannot (FMI canGetAndSetFMUstate is false)")
+    messages: list[LogMessage] = []
+    info = _run_info(settings, messages)
+    ext = _external(system)
+    state = system.start(info)
+    state = SystemState(state.states, system.evaluate(info.t0, state.states, ext, {}))
+    rec = _Recorder(system, state, settings.check_bounds)
+    t, stop, h = settings.start_time, settings.stop_time, settings.step
+    h_min, h_max = settings.min_step, settings.max_step or (stop - t)
+    times, rows = [t], [rec.values(state)]
+    stopped, rejected = None, 0
+    with tqdm(total=stop - t, disable=not settings.progress, unit="s", desc=system.name) as bar:
+        while t < stop - 1e-12 * max(1.0, abs(stop)):
+            h = min(h, stop - t)
+            snapshot = system.get_state(state)
+            full = system.step(t, h, state, ext, "jacobi")
+            state = system.set_state(full, snapshot)
+            half = system.step(t, h / 2, state, ext, "jacobi")
+            two = system.step(t + h / 2, h / 2, half, ext, "jacobi")
+            a = np.array(rec.values(full), dtype=object)[rec.real].astype(float)
+            b = np.array(rec.values(two), dtype=object)[rec.real].astype(float)
+            if not np.all(np.isfinite(b)):
+                err = np.inf
+            else:
+                err = float(np.max(np.abs(a - b) / (settings.atol + settings.rtol * np.abs(b)), initial=0.0))
+            if err <= 1.0 or h <= h_min * (1 + 1e-9):
+                if err > 1.0:
+                    messages.append(LogMessage(t, system.name, "warning",
+                                               f"step {h:g} at the minimum step does not meet the tolerance"))
+                state, t = two, t + h
+                times.append(t)
+                rows.append(rec.values(state))
+                bar.update(h)
+                found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
+                if found:
+                    stopped = found[1]
+                    times.pop(), rows.pop()
+                    break
+                grow = 2.0 if err == 0 else min(2.0, max(0.2, 0.9 / math.sqrt(err)))
+                h = min(h * grow, h_max)
+            else:
+                rejected += 1
+                state = system.set_state(two, snapshot)
+                h = max(h * max(0.2, 0.9 / math.sqrt(err)) if np.isfinite(err) else h * 0.2, h_min)
+    system.terminate(state)
+    return _finish(rec, times, rows, messages, {"steps": len(times) - 1, "rejected": rejected}, stopped)
