@@ -47,6 +47,14 @@ def check_exportable(model: Model, reserved: Iterable[str] = ()) -> None:
         raise ExportError(f"model {model.name!r}: variable name(s) {clash} are reserved by the FMU wrapper")
 
 
+def check_generated_c(source: str, model_name: str) -> None:
+    """Raise :class:`ExportError` if CasADi could not generate C for part of the model."""
+    missing = sorted(set(re.findall(r"#error Code generation not supported for (\w+)", source)))
+    if missing:
+        raise ExportError(f"model {model_name!r}: CasADi cannot generate C code for {', '.join(missing)} "
+                          "(e.g. a rootfinder from an algebraic loop); an FMU needs loop-free equations")
+
+
 def unit_definitions(model: Model) -> ET.Element | None:
     """``<UnitDefinitions>`` listing every unit the model's variables use (None when unitless)."""
     units = sorted({v.unit for v in model.variables.values() if v.unit})

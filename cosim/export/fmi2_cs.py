@@ -25,8 +25,8 @@ import casadi as ca
 
 from cosim.export.archive import content_token, guid, write_archive
 from cosim.export.compiler import FLAGS, compile_shared, fmi2_platform, platform_binary
-from cosim.export.description import (Experiment, check_exportable, default_experiment, identifier, real,
-                                      to_bytes, unit_definitions)
+from cosim.export.description import (Experiment, check_exportable, check_generated_c, default_experiment,
+                                      identifier, real, to_bytes, unit_definitions)
 from cosim.export.headers import fmi_header_dir
 from cosim.model import Model
 
@@ -208,6 +208,7 @@ def export_fmi2_cs(model: Model, path: str | os.PathLike, experiment: Experiment
         for fun in funs:
             gen.add(fun)
         gen.generate(str(work / "sources") + os.sep)
+        check_generated_c((work / "sources" / f"{ident}_model.c").read_text(), model.name)
         for header in _HEADERS:
             shutil.copy(fmi_header_dir() / header, work / "sources" / header)
         entries = {f"sources/{p.name}": p.read_bytes() for p in sorted((work / "sources").iterdir())}

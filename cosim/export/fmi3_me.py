@@ -32,7 +32,7 @@ from pathlib import Path
 import casadi as ca
 
 from cosim.export.archive import content_token, write_archive
-from cosim.export.description import (Experiment, ExportError, check_exportable, default_experiment,
+from cosim.export.description import (Experiment, ExportError, check_exportable, check_generated_c, default_experiment,
                                       identifier, real, to_bytes, unit_definitions)
 from cosim.export.headers import fmi_header_dir
 from cosim.model import Model
@@ -129,6 +129,7 @@ def export_fmi3_me(model: Model, path: str | os.PathLike, experiment: Experiment
     ident = dae.name()
     with tempfile.TemporaryDirectory(prefix="cosim-fmi3-") as tmp, contextlib.chdir(tmp):
         files = dae.export_fmu({"no_warning": True, "with_serialization": False})
+        check_generated_c(Path(f"{ident}.c").read_text(), model.name)
         wrapper = Path(f"{ident}_wrap.c")
         wrapper.write_text(patch_event_indicators(wrapper.read_text(), model.name))
         root = fix_description(Path("modelDescription.xml").read_bytes(), model, experiment)
