@@ -88,8 +88,11 @@ def _load(path: Path, size: int, mtime: int) -> FMUArchive:
 
 
 def _near_miss(block: str, fmu: str, what: str, name: str, known: Sequence[str]) -> ValueError:
-    close = difflib.get_close_matches(name, list(known), n=3)
-    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
+    if close:
+        hint = f"; did you mean {', '.join(map(repr, close))}?"
+    else:
+        hint = f"; known: {', '.join(list(known)[:10]) or 'none'}" + (", ..." if len(known) > 10 else "")
     return ValueError(f"FMU block {block!r} ({fmu}): no {what} {name!r}{hint}")
 
 
@@ -292,15 +295,23 @@ class FMUBlock(Block):
 
     def _set_inputs(self, run: FMURun, inputs: Mapping[str, Any]) -> None:
         inst = run.instance
-        for g in run.inputs:
-            values = g.values
-            if g.type == "String":
-                for i, n in enumerate(g.names):
-                    values[i] = str(inputs[n]).encode("utf-8")
-            else:
-                for i, n in enumerate(g.names):
-                    values[i] = inputs[n]
-            inst.set(g.type, g.vr, values)
+        try:
+            for g in run.inputs:
+                values = g.values
+                if g.type == "String":
+                    for i, n in enumerate(g.names):
+                        values[i] = str(inputs[n]).encode("utf-8")
+                else:
+                    for i, n in enumerate(g.names):
+                        values[i] = inputs[n]
+                inst.set(g.type, g.vr, values)
+        except KeyError:  # fill in defaults, then insist on the rest
+            full = {**self.input_defaults(), **inputs}
+            missing = [n for n, v in full.items() if v is None]
+            if missing:
+                raise ValueError(f"FMU block {self.name!r}: input(s) {', '.join(missing)} not given "
+                                 f"and without default") from None
+            self._set_inputs(run, full)
 
     def outputs_at(self, t: float, state: FMURun, inputs: Mapping[str, Any]) -> dict[str, Any]:
         if state.cached is not None:

@@ -126,23 +126,24 @@ class MEIntegrator:
         return tb, xb
 
     def _ivp_step(self, stop: float) -> tuple[float, np.ndarray, bool]:
+        """solve_ivp to ``stop`` or the first indicator crossing; indicators at zero at the start
+        are disabled for this step (they trigger when leaving zero otherwise)."""
         from scipy.integrate import solve_ivp
 
         events = []
-        for i in range(self.nz):
-            def event(t: float, x: np.ndarray, i: int = i) -> float:
+        for i in np.flatnonzero(self.z != 0):
+            def event(t: float, x: np.ndarray, i: int = int(i)) -> float:
                 return self._indicators(t, x)[i]
-            event.terminal = True
+            event.terminal, event.direction = True, -1.0 if self.z[i] > 0 else 1.0
             events.append(event)
         sol = solve_ivp(self._f, (self.t, stop), self.x.copy(), method="RK45", rtol=self.block.rtol,
-                        atol=self.block.rtol * 1e-2, events=events or None)
+                        atol=self.block.rtol * 1e-2, events=events or None, dense_output=bool(events))
         if sol.status == -1:
             raise RuntimeError(f"FMU block {self.block.name!r}: solve_ivp failed at t={self.t:.9g}: {sol.message}")
-        if sol.status == 1:
-            hits = [(te[0], ye[0]) for te, ye in zip(sol.t_events, sol.y_events) if len(te)]
-            t_ev, x_ev = min(hits, key=lambda hit: hit[0])
-            if t_ev > self.t:
-                return float(t_ev), np.asarray(x_ev), True
+        if sol.status == 1:  # step just past the root so the FMU sees the crossing
+            t_ev = min(te[0] for te in sol.t_events if len(te))
+            t_right = min(t_ev + self.block.event_tolerance * max(1.0, abs(t_ev)), stop)
+            return float(t_right), np.asarray(sol.sol(t_right)), True
         return stop, sol.y[:, -1].copy(), False
 
     def _commit(self, t: float, x: np.ndarray, kind: str | None) -> None:
