@@ -41,7 +41,7 @@ def test_jacobian_from_directional_derivatives(fmus):
     np.testing.assert_array_equal(block.jacobian(state, of=["w"], wrt=["u2"]), [[1.5]])
     d = block.directional_derivative(0.0, state, {"u1": 1.5, "u2": -4.0}, {"u1": 1.0, "u2": 2.0})
     assert d == {"y": 2.5, "z": 0.0, "w": -1.0}
-    with pytest.raises(ValueError, match="no Real variable 'u3'; did you mean 'u1'"):
+    with pytest.raises(ValueError, match="no Real variable 'u3'; did you mean 'u2', 'u1'"):
         block.jacobian(state, wrt=["u3"])
     block.terminate(state)
 
