@@ -1,0 +1,308 @@
+"""StudyConfig -> System, one to one: each entry of ``blocks`` and ``signals`` becomes a
+block, each connection a connection. Signals are inserted in front of the inputs they act
+on, in the order they are listed (noise then saturation: ``src -> noise -> sat -> input``).
+
+    loaded = load_study("studies/paper/7_2_guidance_tracking.yaml")
+    fields = build_fields(loaded)
+    built = build_system(loaded, "base", fields)      # Built(system, config, sources, ...)
+
+Every name is checked here with the line it came from (unknown blocks, variables,
+parameters, fields, variants, metrics), so a bad study fails before anything runs.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from cosim.study import schema as S
+from cosim.study.expressions import Expression, ExpressionError
+from cosim.study.schema import LoadedStudy, StudyConfig
+
+
+def _hint(name: str, known: list[str]) -> str:
+    close = difflib.get_close_matches(name, known, n=3)
+    return f"; did you mean {', '.join(map(repr, close))}?" if close else f"; known: {', '.join(known) or 'none'}"
+
+
+@dataclass
+class Built:
+    """A variant's System with the effective config and where each input gets its value."""
+
+    system: Any
+    config: StudyConfig
+    sources: dict[str, str]  # input "block.var" -> source "block.var" (after signals are inserted)
+    relative: dict[str, S.SaturationSpec]  # relative saturations (limits from a reference run)
+    columns: list[str]
+
+
+def build_fields(loaded: LoadedStudy) -> dict[str, Any]:
+    """Load each field (a file relative to the study, or an inline spec) with ``cosim.fields.load_field``."""
+    from cosim.fields.block import load_field
+
+    out = {}
+    specs = loaded.config.field_specs()
+    for name, spec in specs.items():
+        path = ("field",) if loaded.config.field is not None else ("fields", name)
+        try:
+            out[name] = load_field(loaded.base / spec) if isinstance(spec, str) else load_field(spec, base=loaded.base)
+        except Exception as exc:  # the field loader's own validation error, re-anchored at our line
+            raise loaded.error(path, f"field {name!r}: {exc}") from None
+    return out
+
+
+def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:
+    """The study with ``variant``'s changes applied (``"base"``: the study itself)."""
+    cfg = loaded.config
+    if variant == "base":
+        return cfg
+    if variant not in cfg.variants:
+        raise loaded.error(("variants",), f"unknown variant {variant!r}{_hint(variant, cfg.variant_names())}")
+    v = cfg.variants[variant]
+    blocks = {n: b.model_copy(deep=True) for n, b in cfg.blocks.items()}
+    for what, changes in (("parameters", v.parameters), ("start", v.start)):
+        for ref, value in changes.items():
+            block, var = ref.split(".", 1)
+            if block not in blocks:
+                raise loaded.error(("variants", variant, what, ref),
+                                   f"unknown block {block!r}{_hint(block, list(blocks))}")
+            merged = {**getattr(blocks[block], what), var: value}
+            blocks[block] = blocks[block].model_copy(update={what: merged})
+    signals = dict(cfg.signals)
+    for name, spec in v.signals.items():
+        if spec is None:
+            if name not in signals:
+                raise loaded.error(("variants", variant, "signals", name),
+                                   f"cannot remove unknown signal {name!r}{_hint(name, list(signals))}")
+            signals.pop(name)
+        else:
+            signals[name] = spec
+    sim = cfg.simulation
+    if v.simulation is not None:
+        sim = sim.model_copy(update={k: val for k, val in v.simulation.model_dump(exclude_none=True).items()})
+        if v.simulation.quick is not None:
+            sim = sim.model_copy(update={"quick": v.simulation.quick})
+    return cfg.model_copy(update={"blocks": blocks, "signals": signals, "simulation": sim})
+
+
+def _variant_path(loaded: LoadedStudy, variant: str, *path: Any) -> tuple:
+    """Key path of a value that a variant may have changed (for error lines)."""
+    if variant != "base" and len(path) >= 2 and path[0] == "blocks":
+        for what in ("parameters", "start"):
+            ref = f"{path[1]}.{path[-1]}"
+            if len(path) == 4 and path[2] == what and ref in getattr(loaded.config.variants[variant], what):
+                return ("variants", variant, what, ref)
+    if variant != "base" and path[:1] == ("signals",) and path[1] in loaded.config.variants[variant].signals:
+        return ("variants", variant, *path)
+    return tuple(path)
+
+
+def _model_block(loaded: LoadedStudy, variant: str, name: str, spec: S.BlockSpec,
+                 errors: Mapping[str, float]) -> Any:
+    import cosim.models
+    from cosim.blocks.model_block import ModelBlock
+
+    try:
+        model = cosim.models.get(spec.model)
+    except KeyError as exc:
+        raise loaded.error(("blocks", name, "model"), str(exc)) from None
+    for what, given, known in (("parameters", spec.parameters, model.params), ("start", spec.start, model.states),
+                               ("inputs", spec.inputs, model.inputs)):
+        for key in given:
+            if key not in known:
+                raise loaded.error(_variant_path(loaded, variant, "blocks", name, what, key),
+                                   f"model {spec.model!r} has no {what[:-1] if what != 'start' else 'state'} "
+                                   f"{key!r}{_hint(key, list(known))}")
+    params = {**spec.parameters, **errors}
+    return ModelBlock(name, model, params=params, start=spec.start, inputs=spec.inputs, substeps=spec.substeps)
+
+
+def _fmu_block(loaded: LoadedStudy, name: str, spec: S.BlockSpec, errors: Mapping[str, float]) -> Any:
+    from cosim.blocks.fmu_block import FMUBlock
+
+    path = loaded.base / spec.fmu
+    if not path.is_file():
+        raise loaded.error(("blocks", name, "fmu"), f"no FMU file {str(path)!r}")
+    try:
+        return FMUBlock(name, path, params={**spec.parameters, **errors}, start=spec.start, inputs=spec.inputs,
+                        substeps=spec.substeps)
+    except (ValueError, KeyError) as exc:
+        raise loaded.error(("blocks", name), str(exc)) from None
+
+
+def _channels(at: list[str]) -> list[str]:
+    """Channel names of a signal from the inputs it acts on: the variable, or block_variable on clashes."""
+    vars_ = [ref.split(".", 1)[1] for ref in at]
+    if len(set(vars_)) == len(vars_):
+        return vars_
+    return [ref.replace(".", "_") for ref in at]
+
+
+def _signal_block(name: str, spec: Any, channels: list[str], limit: float | None) -> Any:
+    from cosim.blocks import signals as sig
+
+    if isinstance(spec, S.UniformNoiseSpec):
+        return sig.UniformNoise(name, spec.low, spec.high, seed=spec.seed, sample_time=spec.sample_time,
+                                channels=channels)
+    if isinstance(spec, S.GaussianNoiseSpec):
+        return sig.GaussianNoise(name, spec.std, mean=spec.mean, seed=spec.seed, sample_time=spec.sample_time,
+                                 channels=channels)
+    if isinstance(spec, S.SaturationSpec):
+        if spec.relative is not None:
+            return sig.Saturation(name, -limit, limit, channels=channels)  # eq 58: T_m = C max|T|
+        return sig.Saturation(name, spec.lower, spec.upper, channels=channels)
+    if isinstance(spec, S.GainSpec):
+        return sig.Gain(name, spec.k, channels=channels)
+    if isinstance(spec, S.DelaySpec):
+        return sig.Delay(name, spec.delay, initial=spec.initial, channels=channels)
+    raise TypeError(type(spec).__name__)
+
+
+def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
+                 limits: Mapping[str, float] | None = None, without: tuple[str, ...] = ()) -> Built:
+    """The System of ``variant``. ``limits`` gives each relative saturation's limit C * peak
+    (eq 58); ``without`` drops signals (the unsaturated reference run of eq 58)."""
+    from cosim.blocks.field_block import FieldBlock
+    from cosim.errors import CompositionError
+    from cosim.system import System
+
+    cfg = effective_config(loaded, variant)
+    signals = {n: s for n, s in cfg.signals.items() if n not in without}
+    errors: dict[str, dict[str, float]] = {}
+    for sname, s in signals.items():
+        if isinstance(s, S.ParameterErrorSpec):
+            if s.block not in cfg.blocks or cfg.blocks[s.block].model is None and cfg.blocks[s.block].fmu is None:
+                raise loaded.error(_variant_path(loaded, variant, "signals", sname, "block"),
+                                   f"unknown model block {s.block!r}{_hint(s.block, list(cfg.blocks))}")
+            errors.setdefault(s.block, {}).update(s.parameters)
+    blocks: dict[str, Any] = {}
+    for name, spec in cfg.blocks.items():
+        if "." in name:
+            raise loaded.error(("blocks", name), "block names cannot contain '.'")
+        if spec.model is not None:
+            blocks[name] = _model_block(loaded, variant, name, spec, errors.get(name, {}))
+        elif spec.fmu is not None:
+            blocks[name] = _fmu_block(loaded, name, spec, errors.get(name, {}))
+        else:
+            if spec.field not in fields:
+                raise loaded.error(("blocks", name, "field"), f"unknown field {spec.field!r}{_hint(spec.field, list(fields))}")
+            blocks[name] = FieldBlock(name, fields[spec.field])
+    for sname, s in signals.items():
+        if isinstance(s, S.ParameterErrorSpec):
+            blk = blocks[s.block]
+            known = list(getattr(getattr(blk, "model", None), "params", blk.parameters))
+            for key in s.parameters:
+                if key not in known:
+                    raise loaded.error(_variant_path(loaded, variant, "signals", sname, "parameters"),
+                                       f"block {s.block!r} has no parameter {key!r}{_hint(key, known)}")
+
+    def ref(text: str, role: str, path: tuple) -> str:
+        block, var = text.split(".", 1)
+        if block not in blocks:
+            raise loaded.error(path, f"unknown block {block!r}{_hint(block, list(blocks))}")
+        ports = blocks[block].outputs if role == "output" else blocks[block].inputs
+        if var not in ports:
+            raise loaded.error(path, f"block {block!r} has no {role} {var!r}{_hint(var, list(ports))}")
+        return text
+
+    pairs: list[list[str]] = []
+    sources: dict[str, str] = {}
+    for i, c in enumerate(cfg.connections):
+        src, dst = (s.strip() for s in c.split("->"))
+        ref(src, "output", ("connections", i))
+        ref(dst, "input", ("connections", i))
+        if dst in sources:
+            raise loaded.error(("connections", i), f"input {dst!r} is already connected to {sources[dst]!r}")
+        sources[dst] = src
+        pairs.append([src, dst])
+    relative: dict[str, S.SaturationSpec] = {}
+    for sname, s in signals.items():
+        if isinstance(s, S.ParameterErrorSpec):
+            continue
+        if sname in blocks:
+            raise loaded.error(_variant_path(loaded, variant, "signals", sname), f"signal {sname!r} has the name of a block")
+        for j, target in enumerate(s.at):
+            ref(target, "input", _variant_path(loaded, variant, "signals", sname, "at", j))
+            if target not in sources:
+                raise loaded.error(_variant_path(loaded, variant, "signals", sname, "at", j),
+                                   f"input {target!r} is not connected; a signal acts on a connection")
+        if isinstance(s, S.SaturationSpec) and s.relative is not None:
+            relative[sname] = s
+            if limits is None or sname not in limits:
+                continue  # built for the reference run only
+        chans = _channels(s.at)
+        blocks[sname] = _signal_block(sname, s, chans, (limits or {}).get(sname))
+        for target, ch in zip(s.at, chans):
+            pair = next(p for p in pairs if p[1] == target)
+            pairs.append([f"{sname}.y_{ch}", target])
+            pair[1] = f"{sname}.u_{ch}"
+            sources[target] = f"{sname}.y_{ch}"
+    try:
+        system = System(cfg.name.replace(".", "_") or "study", list(blocks.values()), [f"{a} -> {b}" for a, b in pairs])
+    except (CompositionError, ValueError) as exc:
+        raise loaded.error(("connections",), str(exc)) from None
+    columns = ["time"] + [f"{b}.{o}" for b, blk in blocks.items() for o in blk.outputs]
+    columns += [f"{b}.{s}" for b, blk in blocks.items() for s in getattr(getattr(blk, "model", None), "states", ())
+                if f"{b}.{s}" not in columns]
+    return Built(system, cfg, sources, relative, columns)
+
+
+def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields: Mapping[str, Any]) -> None:
+    """Check the names used by metrics, checks and outputs against the built systems."""
+    cfg = loaded.config
+    variants = cfg.variant_names()
+
+    def measurement(m: Any, path: tuple) -> None:
+        if isinstance(m, S.Ratio):
+            for key in ("numerator", "denominator"):
+                if getattr(m, key) not in variants:
+                    raise loaded.error(path + (key,), f"unknown variant {getattr(m, key)!r}{_hint(getattr(m, key), variants)}")
+            if m.metric not in cfg.metrics:
+                raise loaded.error(path + ("metric",), f"unknown metric {m.metric!r}{_hint(m.metric, list(cfg.metrics))}")
+            return
+        if m.variant not in variants:
+            raise loaded.error(path + ("variant",), f"unknown variant {m.variant!r}{_hint(m.variant, variants)}")
+        cols = built[m.variant].columns
+        blocks = sorted({c.split(".", 1)[0] for c in cols if "." in c})
+        for key in ("signal", "function"):
+            if hasattr(m, key):
+                try:
+                    Expression.parse(getattr(m, key)).check_names(cols)
+                except ExpressionError as exc:
+                    raise loaded.error(path + (key,), str(exc)) from None
+        for key in ("position", "robot"):
+            if hasattr(m, key):
+                b = getattr(m, key)
+                if f"{b}.x" not in cols or f"{b}.y" not in cols:
+                    raise loaded.error(path + (key,), f"block {b!r} has no x, y outputs{_hint(b, blocks)}")
+        if isinstance(m, S.MinDistance):
+            for b in m.between:
+                if f"{b}.x" not in cols:
+                    raise loaded.error(path + ("between",), f"block {b!r} has no x, y outputs{_hint(b, blocks)}")
+        name = getattr(m, "field", None)
+        if isinstance(m, (S.PathDeviation, S.ObstacleSamples, S.PathFitness)):
+            if name is None and len(fields) != 1:
+                raise loaded.error(path, f"name the field: one of {sorted(fields)}")
+            if name is not None and name not in fields:
+                raise loaded.error(path + ("field",), f"unknown field {name!r}{_hint(name, list(fields))}")
+
+    for mname, m in cfg.metrics.items():
+        if isinstance(m, S.Ratio):
+            raise loaded.error(("metrics", mname), "a metric cannot be a ratio; use a check")
+        for v in variants:
+            measurement(m.model_copy(update={"variant": v}), ("metrics", mname))
+    for i, check in enumerate(cfg.checks):
+        measurement(check.measure, ("checks", i, "measure"))
+    names = [c.name for c in cfg.checks]
+    for i, n in enumerate(names):
+        if names.index(n) != i:
+            raise loaded.error(("checks", i, "name"), f"two checks are named {n!r}")
+    cols = built["base"].columns
+    for key in ("robots",):
+        for j, b in enumerate(getattr(cfg.outputs, key) or []):
+            if f"{b}.x" not in cols:
+                raise loaded.error(("outputs", key, j), f"block {b!r} has no x, y outputs")
+    for j, c in enumerate(cfg.outputs.controls or []):
+        if c not in cols:
+            raise loaded.error(("outputs", "controls", j), f"unknown column {c!r}{_hint(c, cols)}")

@@ -1,0 +1,237 @@
+"""The check vocabulary: measurements on a run's results and a verdict against a bound.
+
+Each ``measure_*`` takes a :class:`Run` (the results DataFrame, ``time`` then
+``block.variable`` columns, and the study's fields) and returns one number;
+:func:`evaluate` compares it with the check's bound. Measurements are plain functions
+so they are tested on synthetic data and usable outside studies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from cosim.study import schema as S
+from cosim.study.expressions import Expression
+
+
+@dataclass
+class Run:
+    """One simulated variant: its results and the fields it used (name -> Field)."""
+
+    frame: pd.DataFrame
+    fields: Mapping[str, Any] = field(default_factory=dict)
+    planner: Callable[[Any, np.ndarray, float], np.ndarray] | None = None  # (field, start, length) -> (n, 2)
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    name: str
+    measured: float
+    bound: str
+    passed: bool
+    variant: str
+    claim: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        value = self.measured if math.isfinite(self.measured) else str(self.measured)
+        return {"name": self.name, "variant": self.variant, "measured": value, "bound": self.bound,
+                "passed": self.passed, "claim": self.claim}
+
+
+def _signal(frame: pd.DataFrame, text: str) -> np.ndarray:
+    return Expression.parse(text).evaluate(frame)
+
+
+def _window(frame: pd.DataFrame, after: float = 0.0, until: float | None = None) -> np.ndarray:
+    t = frame["time"].to_numpy()
+    mask = t >= after - 1e-12
+    if until is not None:
+        mask &= t <= until + 1e-12
+    if not mask.any():
+        raise ValueError(f"no samples in the window [{after}, {until if until is not None else 'end'}] "
+                         f"(the run ends at t = {t[-1]:g})")
+    return mask
+
+
+def xy(frame: pd.DataFrame, block: str) -> np.ndarray:
+    """(n, 2) positions of ``block`` from its ``x`` and ``y`` columns."""
+    return frame[[f"{block}.x", f"{block}.y"]].to_numpy(dtype=float)
+
+
+def final_distance(frame: pd.DataFrame, position: str, point: tuple[float, float], by: float | None = None) -> float:
+    """max over [by, end] of |X(t) - point| (by = None: the last sample)."""
+    mask = _window(frame, by if by is not None else float(frame["time"].iloc[-1]))
+    return float(np.max(np.hypot(*(xy(frame, position)[mask] - np.asarray(point)).T)))
+
+
+def band(values: np.ndarray, mask: np.ndarray, center: float = 0.0) -> float:
+    """max |values - center| where ``mask``."""
+    return float(np.max(np.abs(values[mask] - center)))
+
+
+def settling_time(time: np.ndarray, values: np.ndarray, target: float, tolerance: float) -> float:
+    """The first time after which |values - target| <= tolerance for good (inf if the last sample is outside)."""
+    outside = np.abs(values - target) > tolerance
+    if outside[-1]:
+        return math.inf
+    idx = np.flatnonzero(outside)
+    return float(time[0]) if idx.size == 0 else float(time[idx[-1] + 1])
+
+
+def overshoot(values: np.ndarray, target: float) -> float:
+    """Largest excursion past ``target`` on the side away from the start (0: never crosses).
+
+    A position component that "crosses its target value and comes back" (figure 17) has a
+    positive overshoot; an over-damped approach (figure 20) has none."""
+    side = np.sign(target - values[0])
+    if side == 0:
+        return float(np.max(np.abs(values - target)))
+    return float(max(0.0, np.max(side * (values - target))))
+
+
+def sign_time(time: np.ndarray, values: np.ndarray, sign: str, tolerance: float = 1e-6) -> float:
+    """Total time with values < -tolerance (``negative``) or > tolerance (``positive``)."""
+    hit = values < -tolerance if sign == "negative" else values > tolerance
+    dt = np.diff(time, append=time[-1])
+    return float(np.sum(dt[hit]))
+
+
+def polyline_distance(points: np.ndarray, path: np.ndarray, chunk: int = 512) -> np.ndarray:
+    """Distance from each point to the polyline ``path`` (exact, point to segment)."""
+    a, b = path[:-1], path[1:]
+    if len(path) == 1:
+        return np.hypot(*(points - path[0]).T)
+    ab = b - a
+    len2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    out = np.empty(len(points))
+    for s in range(0, len(points), chunk):
+        p = points[s:s + chunk, None, :]
+        u = np.clip(np.sum((p - a) * ab, axis=2) / len2, 0.0, 1.0)
+        d = p - (a + u[..., None] * ab)
+        out[s:s + chunk] = np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
+    return out
+
+
+def arc_length(path: np.ndarray) -> float:
+    """Length of a polyline (n, 2)."""
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
+def path_deviation(robot_path: np.ndarray, planner_path: np.ndarray, max_points: int = 4000) -> float:
+    """delta_m (eq 14): max over the robot's path of its distance to the planner's path."""
+    step = max(1, len(robot_path) // max_points)
+    pts = np.vstack([robot_path[::step], robot_path[-1:]])
+    return float(np.max(polyline_distance(pts, planner_path)))
+
+
+def min_distance(frame: pd.DataFrame, a: str, b: str) -> float:
+    """min over time of |X_a(t) - X_b(t)|."""
+    return float(np.min(np.hypot(*(xy(frame, a) - xy(frame, b)).T)))
+
+
+def obstacle_samples(points: np.ndarray, workspace: Any) -> int:
+    """Samples inside an obstacle or outside the domain (``workspace.inside_obstacle``)."""
+    return int(np.count_nonzero(workspace.inside_obstacle(points)))
+
+
+def lyapunov_increase(values: np.ndarray) -> float:
+    """max_t (Xi(t) - min_{s <= t} Xi(s)): 0 when Xi never rises (eq 24, 55: dXi/dt <= 0)."""
+    return float(np.max(values - np.minimum.accumulate(values)))
+
+
+def grid_sample(workspace: Any, grid: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Nearest-cell values of a (ny, nx) workspace grid at points."""
+    x0, _, y0, _ = workspace.extent
+    j = np.clip(((points[:, 0] - x0) / workspace.hx).astype(int), 0, workspace.nx - 1)
+    i = np.clip(((points[:, 1] - y0) / workspace.hy).astype(int), 0, workspace.ny - 1)
+    return grid[i, j]
+
+
+def path_fitness_gain(points: np.ndarray, workspace: Any, target: tuple[float, float]) -> float:
+    """Mean gamma along the path (equal arc length weights) minus mean gamma on the straight line
+    from the path's start to ``target`` (7.4: > 0, the path passes better-than-average cells)."""
+    gamma = workspace.gamma
+    if gamma is None:
+        raise ValueError("path_fitness_gain needs a field whose workspace has a gamma (cost) map")
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    mids = (points[1:] + points[:-1]) / 2
+    along = float(np.sum(grid_sample(workspace, gamma, mids) * seg) / max(np.sum(seg), 1e-300))
+    s = np.linspace(0, 1, 2001)[:, None]
+    line = points[0] + s * (np.asarray(target) - points[0])
+    return along - float(np.mean(grid_sample(workspace, gamma, line)))
+
+
+def _field(run: Run, name: str | None) -> Any:
+    if name is None:
+        if len(run.fields) != 1:
+            raise ValueError(f"name the field (one of {sorted(run.fields)})")
+        return next(iter(run.fields.values()))
+    return run.fields[name]
+
+
+def measure(m: Any, run: Run) -> float:
+    """The value of one measurement (any schema type but ``ratio``) on ``run``."""
+    f = run.frame
+    t = f["time"].to_numpy(dtype=float)
+    if isinstance(m, S.FinalDistance):
+        return final_distance(f, m.position, m.point, m.by)
+    if isinstance(m, S.Band):
+        return band(_signal(f, m.signal), _window(f, m.after), m.center)
+    if isinstance(m, S.Extreme):
+        v = _signal(f, m.signal)[_window(f, m.after, m.until)]
+        return float(np.min(v) if m.kind == "min" else np.max(v))
+    if isinstance(m, S.SettlingTime):
+        return settling_time(t, _signal(f, m.signal), m.target, m.tolerance)
+    if isinstance(m, S.Overshoot):
+        return overshoot(_signal(f, m.signal), m.target)
+    if isinstance(m, S.SignTime):
+        return sign_time(t, _signal(f, m.signal), m.sign, m.tolerance)
+    if isinstance(m, S.PathDeviation):
+        if run.planner is None:
+            raise ValueError("path_deviation needs the planner's path")
+        path = xy(f, m.robot)
+        mask = _window(f, m.after)
+        planner = run.planner(_field(run, m.field), path[0], arc_length(path))
+        return path_deviation(path[mask], planner)
+    if isinstance(m, S.MinDistance):
+        return min_distance(f, *m.between)
+    if isinstance(m, S.ObstacleSamples):
+        return float(obstacle_samples(xy(f, m.robot), _field(run, m.field).workspace))
+    if isinstance(m, S.LyapunovIncrease):
+        return lyapunov_increase(_signal(f, m.function)[_window(f, m.after)])
+    if isinstance(m, S.PathFitness):
+        return path_fitness_gain(xy(f, m.robot), _field(run, m.field).workspace, m.target)
+    raise TypeError(f"not a run measurement: {type(m).__name__}")
+
+
+def passes(value: float, lo: float | None, hi: float | None) -> bool:
+    """Within [lo, hi] (NaN never passes)."""
+    if math.isnan(value):
+        return False
+    return (lo is None or value >= lo) and (hi is None or value <= hi)
+
+
+def bound_text(lo: float | None, hi: float | None) -> str:
+    if lo is not None and hi is not None:
+        return f"[{lo:g}, {hi:g}]"
+    return f">= {lo:g}" if lo is not None else f"<= {hi:g}"
+
+
+def evaluate(check: S.CheckSpec, runs: Mapping[str, Run], metrics: Mapping[str, Mapping[str, float]]) -> CheckResult:
+    """Measure ``check`` (on its variant's run, or as a ratio of metrics) and compare with its bound.
+
+    ``metrics`` maps variant -> metric name -> value (for ``ratio``)."""
+    m = check.measure
+    if isinstance(m, S.Ratio):
+        num, den = metrics[m.numerator][m.metric], metrics[m.denominator][m.metric]
+        value = num / den if den != 0 else math.inf
+        variant = f"{m.numerator}/{m.denominator}"
+    else:
+        value, variant = measure(m, runs[m.variant]), m.variant
+    return CheckResult(check.name, float(value), bound_text(check.min, check.max),
+                       passes(float(value), check.min, check.max), variant, check.claim)

@@ -1,0 +1,53 @@
+"""``cosim run STUDY.yaml --out DIR``: run a study, print its checks.
+
+Exit status: 0 when every check passes, 1 when one fails, 2 on invalid input (nothing is
+written then).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cosim.study.loader import StudyError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("study", type=Path, help="study YAML file")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default: out/<study name>)")
+    parser.add_argument("--quick", action="store_true",
+                        help="use the study's simulation.quick.stop_time (shortened run, same checks)")
+
+
+def format_table(checks: list) -> str:
+    """The checks as an aligned text table."""
+    rows = [("check", "variant", "measured", "bound", "result")]
+    for c in checks:
+        rows.append((c.name, c.variant, f"{c.measured:.4g}", c.bound, "pass" if c.passed else "FAIL"))
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from cosim.study.run import run_study
+    from cosim.study.schema import load_study
+
+    try:
+        loaded = load_study(args.study)
+        out = args.out if args.out is not None else Path("out") / args.study.stem
+        outcome = run_study(loaded, out, quick=args.quick)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"study {outcome.name}: results and plots in {outcome.out_dir}/")
+    for v, note in outcome.notes.items():
+        if "stopped" in note:
+            print(f"  variant {v} stopped early: {note['stopped']}")
+    print(format_table(outcome.checks))
+    failed = [c.name for c in outcome.checks if not c.passed]
+    print(f"{len(outcome.checks) - len(failed)} of {len(outcome.checks)} checks pass"
+          + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0

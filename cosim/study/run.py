@@ -1,0 +1,177 @@
+"""Run a study: validate, build every variant's System, simulate, measure, check, write.
+
+    outcome = run_study("studies/paper/7_2_guidance_tracking.yaml", "out/7_2")
+    outcome.passed, [c.as_dict() for c in outcome.checks]
+
+DIR receives ``results.csv`` and ``results.parquet`` (the base run: ``time``, then
+``block.variable`` columns), ``summary.json`` (study name, metrics per variant, each
+check's name, measured value, bound and verdict), the PNG plots, and one folder per
+variant with its own results and plots. Everything is written into a temporary folder
+next to DIR and renamed at the end, so an interrupted run leaves no half-written DIR.
+``quick=True`` uses the study's ``simulation.quick.stop_time`` (the test suite).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from cosim.study import schema as S
+from cosim.study.build import Built, build_fields, build_system, effective_config, validate_references
+from cosim.study.checks import CheckResult, Run, evaluate, measure
+from cosim.study.plots import write_plots
+from cosim.study.schema import LoadedStudy, load_study
+
+
+@dataclass
+class StudyOutcome:
+    """What a run produced: the checks, metrics (variant -> name -> value), the runs and files."""
+
+    name: str
+    checks: list[CheckResult]
+    metrics: dict[str, dict[str, float]]
+    runs: dict[str, Run]
+    out_dir: Path | None
+    notes: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+
+def planner_path(fld: Any, start: np.ndarray, length: float) -> np.ndarray:
+    """The HPF planner's path (eq 2) from ``start``: ``cosim.fields.gradient_path``, run for at most
+    1.5 times ``length`` (the robot's path length) when the field has no target to stop at."""
+    from cosim.fields.path import gradient_path
+
+    step = min(0.02, max(length, 1e-3) / 2000)
+    return gradient_path(fld, np.asarray(start, float), step=step, tol=step, max_length=1.5 * length + 10 * step)
+
+
+def _settings(sim: S.SimulationSpec, quick: bool) -> Any:
+    from cosim.simulate import Settings
+
+    stop = sim.quick.stop_time if quick and sim.quick is not None else sim.stop_time
+    return Settings(stop_time=stop, step=sim.step, algorithm=sim.master, fused=sim.fused, substeps=sim.substeps,
+                    rtol=sim.tolerance)
+
+
+def _simulate(built: Built, quick: bool) -> tuple[pd.DataFrame, str | None]:
+    from cosim.simulate import simulate
+
+    result = simulate(built.system, _settings(built.config.simulation, quick))
+    return result.frame, result.stopped
+
+
+def _robots(cfg: S.StudyConfig, columns: list[str]) -> list[str]:
+    if cfg.outputs.robots is not None:
+        return list(cfg.outputs.robots)
+    return [b for b in cfg.blocks if {f"{b}.x", f"{b}.y", f"{b}.theta"} <= set(columns)
+            and cfg.blocks[b].field is None and not any(c.startswith(f"{b}.") and c.endswith(".V") for c in columns)]
+
+
+def _robot_field(cfg: S.StudyConfig, built: Built, robot: str, fields: dict[str, Any]) -> Any | None:
+    """The field whose block reads this robot's x (None if there is none)."""
+    for name, spec in cfg.blocks.items():
+        if spec.field is not None and built.sources.get(f"{name}.x") == f"{robot}.x":
+            return fields[spec.field]
+    return next(iter(fields.values()), None)
+
+
+def prepare(loaded: LoadedStudy, fields: dict[str, Any]) -> dict[str, Built]:
+    """Build (and so validate) every variant, with placeholder limits for relative saturations."""
+    built = {}
+    for v in loaded.config.variant_names():
+        cfg = effective_config(loaded, v)
+        rel = {n: 1.0 for n, s in cfg.signals.items() if isinstance(s, S.SaturationSpec) and s.relative is not None}
+        built[v] = build_system(loaded, v, fields, limits=rel)
+    validate_references(loaded, built, fields)
+    return built
+
+
+def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick: bool = False) -> StudyOutcome:
+    """Run every variant of ``study``, evaluate its checks and (if ``out_dir``) write the outputs.
+
+    Raises :class:`cosim.study.loader.StudyError` on invalid input, before anything is written."""
+    loaded = study if isinstance(study, LoadedStudy) else load_study(study)
+    cfg = loaded.config
+    fields = build_fields(loaded)
+    built = prepare(loaded, fields)
+    runs: dict[str, Run] = {}
+    notes: dict[str, Any] = {}
+    total = sum(1 + bool(b.relative) for b in built.values())
+    with tqdm(total=total, desc=cfg.name, unit="run", delay=1.0) as bar:
+        for v, b in built.items():
+            if b.relative:  # eq 58: T_m = C * max_t |T| of the unsaturated run
+                ref = build_system(loaded, v, fields, without=tuple(b.relative))
+                frame, _ = _simulate(ref, quick)
+                bar.update(1)
+                limits = {}
+                for name, s in b.relative.items():
+                    peak = float(np.abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
+                    limits[name] = s.relative * peak  # eq 58
+                    notes.setdefault(v, {})[name] = {"unsaturated_peak": peak, "C": s.relative, "limit": limits[name]}
+                b = built[v] = build_system(loaded, v, fields, limits=limits)
+            frame, stopped = _simulate(b, quick)
+            bar.update(1)
+            if stopped:
+                notes.setdefault(v, {})["stopped"] = stopped
+            runs[v] = Run(frame, fields, planner_path)
+    metrics = {v: {name: measure(m.model_copy(update={"variant": v}), runs[v])
+                   for name, m in cfg.metrics.items()} for v in runs}
+    checks = [evaluate(c, runs, metrics) for c in cfg.checks]
+    outcome = StudyOutcome(cfg.name, checks, metrics, runs, None, notes)
+    if out_dir is not None:
+        outcome.out_dir = _write(loaded, built, outcome, Path(out_dir), fields, quick)
+    return outcome
+
+
+def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, out: Path, fields: dict[str, Any],
+           quick: bool) -> Path:
+    cfg = loaded.config
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}-"))
+    try:
+        frames = {v: r.frame for v, r in outcome.runs.items()}
+        for v, run in outcome.runs.items():
+            where = tmp if v == "base" else tmp / v
+            where.mkdir(exist_ok=True)
+            run.frame.to_csv(where / "results.csv", index=False)
+            run.frame.to_parquet(where / "results.parquet", index=False)
+            b = built[v]
+            robots = _robots(b.config, list(run.frame.columns))
+            controls = cfg.outputs.controls or [b.sources[f"{r}.{i}"] for r in robots
+                                                for i in b.system.blocks[r].inputs if f"{r}.{i}" in b.sources]
+            fld = _robot_field(b.config, b, robots[0], fields) if robots else None
+            planner = (lambda p0, length, f=fld: planner_path(f, p0, length)) if fld is not None else None
+            title = cfg.name if v == "base" else f"{cfg.name} ({v})"
+            write_plots(where, run.frame, cfg.outputs.plots if robots else [], robots, controls, fld, planner, title,
+                        compare=frames if v == "base" else None)
+        summary = {
+            "study": cfg.name, "description": cfg.description.strip(), "quick": quick,
+            "stop_time": {v: float(r.frame["time"].iloc[-1]) for v, r in outcome.runs.items()},
+            "metrics": {v: {k: _json(x) for k, x in m.items()} for v, m in outcome.metrics.items()},
+            "checks": [c.as_dict() for c in outcome.checks], "passed": outcome.passed, "notes": outcome.notes,
+        }
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _json(x: float) -> float | str:
+    return x if math.isfinite(x) else str(x)

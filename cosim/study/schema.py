@@ -1,0 +1,473 @@
+"""The study file schema (pydantic, extra keys forbidden) and :func:`load_study`.
+
+A study maps one to one onto objects in code: ``fields`` -> :class:`cosim.fields.Field`,
+``blocks`` -> blocks of a :class:`cosim.system.System` (a registered model, an FMU or a
+field), ``connections`` -> its connections, ``signals`` -> signal blocks inserted in
+front of block inputs, ``simulation`` -> the master's settings, ``checks`` -> claims with
+a measured value, a bound and a verdict. See README "Study files" for the format.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+from cosim.study.expressions import Expression, ExpressionError
+from cosim.study.loader import Marks, StudyError, line_of, load_yaml
+
+Number = Union[float, int]
+
+
+class _Strict(BaseModel):
+    """Base of every section: unknown keys are errors with near-miss suggestions."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            known = [f.alias or n for n, f in cls.model_fields.items()]
+            for key in data:
+                if key not in known:
+                    close = difflib.get_close_matches(str(key), known, n=3)
+                    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else f"; known: {', '.join(known)}"
+                    raise PydanticCustomError("unknown_key", "unknown key {quoted}{hint}",
+                                             {"key": key, "quoted": repr(key), "hint": hint})
+        return data
+
+
+def _ref(text: str) -> str:
+    if not isinstance(text, str) or text.count(".") < 1 or text.startswith(".") or text.endswith("."):
+        raise ValueError(f"expected 'block.variable', got {text!r}")
+    return text
+
+
+def _expression(text: str) -> str:
+    try:
+        Expression.parse(text)
+    except ExpressionError as exc:
+        raise ValueError(str(exc)) from None
+    return text
+
+
+Ref = Annotated[str, Field(description="block.variable")]
+
+
+# -- blocks --------------------------------------------------------------------------------
+class BlockSpec(_Strict):
+    """One block: exactly one of ``model`` (registered name), ``fmu`` (path) or ``field`` (field name)."""
+
+    model: str | None = None
+    fmu: str | None = None
+    field: str | None = None
+    parameters: dict[str, Number | bool | str] = {}
+    start: dict[str, Number] = {}
+    inputs: dict[str, Number] = Field(default={}, description="defaults of unconnected inputs")
+    substeps: int = Field(default=1, ge=1)
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> "BlockSpec":
+        given = [k for k in ("model", "fmu", "field") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of 'model', 'fmu', 'field' (got {given or 'none'})")
+        if self.field is not None and (self.parameters or self.start or self.inputs):
+            raise ValueError("a field block takes no parameters, start or inputs")
+        return self
+
+
+# -- signals -------------------------------------------------------------------------------
+class _SignalBase(_Strict):
+    at: list[str] = Field(min_length=1, description="block inputs the signal acts on, in front of each")
+
+    @field_validator("at")
+    @classmethod
+    def _refs(cls, v: list[str]) -> list[str]:
+        return [_ref(s) for s in v]
+
+
+class UniformNoiseSpec(_SignalBase):
+    type: Literal["uniform_noise"]
+    low: float
+    high: float
+    seed: int = 0
+    sample_time: float | None = Field(default=None, gt=0)
+
+
+class GaussianNoiseSpec(_SignalBase):
+    type: Literal["gaussian_noise"]
+    std: float = Field(ge=0)
+    mean: float = 0.0
+    seed: int = 0
+    sample_time: float | None = Field(default=None, gt=0)
+
+
+class SaturationSpec(_SignalBase):
+    """Fixed limits ``lower``/``upper``, or ``relative: C``: limits +-C * max |u| of the
+    unsaturated run (eq 58), found by a reference run without this signal."""
+
+    type: Literal["saturation"]
+    lower: float | None = None
+    upper: float | None = None
+    relative: float | None = Field(default=None, gt=0, le=1)
+
+    @model_validator(mode="after")
+    def _limits(self) -> "SaturationSpec":
+        fixed = self.lower is not None or self.upper is not None
+        if fixed == (self.relative is not None):
+            raise ValueError("give either 'lower' and 'upper', or 'relative'")
+        if fixed and (self.lower is None or self.upper is None or not self.lower <= self.upper):
+            raise ValueError(f"need lower <= upper, got ({self.lower}, {self.upper})")
+        return self
+
+
+class GainSpec(_SignalBase):
+    type: Literal["gain"]
+    k: float
+
+
+class DelaySpec(_SignalBase):
+    type: Literal["delay"]
+    delay: float = Field(gt=0)
+    initial: float = 0.0
+
+
+class ParameterErrorSpec(_Strict):
+    """A model parameter that differs from its nominal value (paper 7.3: the controller's L, r)."""
+
+    type: Literal["parameter_error"]
+    block: str
+    parameters: dict[str, Number] = Field(min_length=1)
+
+
+SignalSpec = Annotated[Union[UniformNoiseSpec, GaussianNoiseSpec, SaturationSpec, GainSpec, DelaySpec,
+                             ParameterErrorSpec], Field(discriminator="type")]
+
+
+# -- simulation ----------------------------------------------------------------------------
+class QuickSpec(_Strict):
+    """Shortened run used by ``--quick`` (the test suite): the same study, a shorter stop time."""
+
+    stop_time: float = Field(gt=0)
+
+
+class SimulationSpec(_Strict):
+    stop_time: float = Field(gt=0)
+    step: float = Field(gt=0, description="communication step")
+    master: Literal["jacobi", "gauss_seidel", "variable"] = "jacobi"
+    fused: bool = True
+    substeps: int = Field(default=1, ge=1, description="fused path: RK4 steps per communication step")
+    tolerance: float = Field(default=1e-6, gt=0, description="variable-step error tolerance")
+    quick: QuickSpec | None = None
+
+    @model_validator(mode="after")
+    def _steps(self) -> "SimulationSpec":
+        if self.step > self.stop_time:
+            raise ValueError(f"step {self.step} exceeds stop_time {self.stop_time}")
+        if self.quick and self.quick.stop_time > self.stop_time:
+            raise ValueError("quick.stop_time must not exceed stop_time")
+        return self
+
+
+class SimulationOverride(_Strict):
+    stop_time: float | None = Field(default=None, gt=0)
+    step: float | None = Field(default=None, gt=0)
+    master: Literal["jacobi", "gauss_seidel", "variable"] | None = None
+    fused: bool | None = None
+    substeps: int | None = Field(default=None, ge=1)
+    quick: QuickSpec | None = None
+
+
+# -- outputs -------------------------------------------------------------------------------
+PlotName = Literal["trajectory", "position", "motion", "controls", "distance"]
+
+
+class OutputsSpec(_Strict):
+    plots: list[PlotName] = ["trajectory", "position", "motion", "controls"]
+    robots: list[str] | None = Field(default=None, description="blocks with x, y, theta outputs (default: all)")
+    controls: list[str] | None = Field(default=None, description="columns for the control plot")
+
+
+# -- measurements and checks ---------------------------------------------------------------
+class _Measure(_Strict):
+    variant: str = "base"
+
+
+def _signal_field() -> Any:
+    return Field(description="an expression in block.variable names")
+
+
+class FinalDistance(_Measure):
+    """max distance from ``position`` (a block with x, y) to ``point`` over [by, end]."""
+
+    type: Literal["final_distance"]
+    position: str
+    point: tuple[float, float]
+    by: float | None = None
+
+
+class Band(_Measure):
+    """max |signal - center| over [after, end] (a band around ``center``)."""
+
+    type: Literal["band"]
+    signal: str = _signal_field()
+    center: float = 0.0
+    after: float = 0.0
+    _v = field_validator("signal")(_expression)
+
+
+class Extreme(_Measure):
+    """min or max of a signal over [after, until]."""
+
+    type: Literal["extreme"]
+    signal: str = _signal_field()
+    kind: Literal["min", "max"]
+    after: float = 0.0
+    until: float | None = None
+    _v = field_validator("signal")(_expression)
+
+
+class SettlingTime(_Measure):
+    """The last time |signal - target| > tolerance (inf if still outside at the end)."""
+
+    type: Literal["settling_time"]
+    signal: str = _signal_field()
+    target: float = 0.0
+    tolerance: float = Field(gt=0)
+    _v = field_validator("signal")(_expression)
+
+
+class Overshoot(_Measure):
+    """Largest excursion of the signal past ``target`` on the side away from its start."""
+
+    type: Literal["overshoot"]
+    signal: str = _signal_field()
+    target: float
+    _v = field_validator("signal")(_expression)
+
+
+class SignTime(_Measure):
+    """Time the signal spends with ``sign`` beyond ``tolerance`` (backing: v < 0)."""
+
+    type: Literal["sign_time"]
+    signal: str = _signal_field()
+    sign: Literal["negative", "positive"]
+    tolerance: float = Field(default=1e-6, ge=0)
+    _v = field_validator("signal")(_expression)
+
+
+class PathDeviation(_Measure):
+    """delta_m (eq 14): max distance of the robot's path from the planner's gradient path (eq 2)."""
+
+    type: Literal["path_deviation"]
+    robot: str
+    field: str | None = None
+    after: float = 0.0
+
+
+class MinDistance(_Measure):
+    """Minimum distance between the (x, y) positions of two blocks."""
+
+    type: Literal["min_distance"]
+    between: tuple[str, str]
+
+
+class ObstacleSamples(_Measure):
+    """Number of result samples where the robot is inside an obstacle (or outside the domain)."""
+
+    type: Literal["obstacle_samples"]
+    robot: str
+    field: str | None = None
+
+
+class LyapunovIncrease(_Measure):
+    """Largest rise of Xi(t) above its running minimum (0 for a non-increasing Xi, eq 23 / 51)."""
+
+    type: Literal["lyapunov_increase"]
+    function: str = _signal_field()
+    after: float = 0.0
+    _v = field_validator("function")(_expression)
+
+
+class PathFitness(_Measure):
+    """Mean of the field's cost map along the robot's path minus its mean along the straight
+    line from start to target (7.4: > 0 means the path uses better-than-average cells)."""
+
+    type: Literal["path_fitness_gain"]
+    robot: str
+    field: str | None = None
+    target: tuple[float, float]
+
+
+class Ratio(_Strict):
+    """metric(numerator variant) / metric(denominator variant)."""
+
+    type: Literal["ratio"]
+    metric: str
+    numerator: str
+    denominator: str
+
+
+Measurement = Annotated[Union[FinalDistance, Band, Extreme, SettlingTime, Overshoot, SignTime, PathDeviation,
+                              MinDistance, ObstacleSamples, LyapunovIncrease, PathFitness, Ratio],
+                        Field(discriminator="type")]
+
+
+class CheckSpec(_Strict):
+    """A claim: a measurement and a bound (``max``, ``min``, or both)."""
+
+    name: str
+    measure: Measurement
+    max: float | None = None
+    min: float | None = None
+    claim: str = Field(default="", description="the paper's claim this checks")
+
+    @model_validator(mode="after")
+    def _bound(self) -> "CheckSpec":
+        if self.max is None and self.min is None:
+            raise ValueError("a check needs a bound: 'max', 'min' or both")
+        return self
+
+
+# -- variants ------------------------------------------------------------------------------
+class VariantSpec(_Strict):
+    """The same study with changes: ``parameters``/``start`` as ``block.name: value``,
+    ``signals`` replaced or removed (``null``), ``simulation`` overridden."""
+
+    description: str = ""
+    parameters: dict[str, Number | bool | str] = {}
+    start: dict[str, Number] = {}
+    signals: dict[str, SignalSpec | None] = {}
+    simulation: SimulationOverride | None = None
+
+    @field_validator("parameters", "start")
+    @classmethod
+    def _refs(cls, v: dict[str, Any]) -> dict[str, Any]:
+        for key in v:
+            _ref(key)
+        return v
+
+
+# -- the study -----------------------------------------------------------------------------
+class StudyConfig(_Strict):
+    name: str
+    description: str = ""
+    field: str | dict[str, Any] | None = Field(default=None, description="one field named 'field'")
+    fields: dict[str, str | dict[str, Any]] = Field(default={}, description="named fields (one per robot)")
+    blocks: dict[str, BlockSpec] = Field(min_length=1)
+    connections: list[str] = []
+    signals: dict[str, SignalSpec] = {}
+    simulation: SimulationSpec
+    outputs: OutputsSpec = OutputsSpec()
+    metrics: dict[str, Measurement] = {}
+    checks: list[CheckSpec] = []
+    variants: dict[str, VariantSpec] = {}
+
+    @field_validator("connections")
+    @classmethod
+    def _connections(cls, v: list[str]) -> list[str]:
+        for c in v:
+            parts = [s.strip() for s in c.split("->")]
+            if len(parts) != 2:
+                raise ValueError(f"connection {c!r}: expected 'block.output -> block.input'")
+            for p in parts:
+                _ref(p)
+        return v
+
+    @model_validator(mode="after")
+    def _fields(self) -> "StudyConfig":
+        if self.field is not None and self.fields:
+            raise ValueError("give either 'field' or 'fields', not both")
+        if "base" in self.variants:
+            raise ValueError("'base' is the study itself; name variants otherwise")
+        return self
+
+    def field_specs(self) -> dict[str, str | dict[str, Any]]:
+        """Named field specs (``field`` is the field named ``"field"``)."""
+        return {"field": self.field} if self.field is not None else dict(self.fields)
+
+    def variant_names(self) -> list[str]:
+        return ["base", *self.variants]
+
+
+# -- loading -------------------------------------------------------------------------------
+class LoadedStudy(BaseModel):
+    """A validated study with its source (for messages) and marks (for line numbers)."""
+
+    model_config = ConfigDict(arbitrary_types_allowed=True, frozen=True)
+    config: StudyConfig
+    source: str
+    base: Path
+    marks: dict = {}
+
+    def error(self, path: tuple, message: str) -> StudyError:
+        """A :class:`StudyError` at the line of ``path``."""
+        return StudyError(self.source, line_of(self.marks, path), path, message)
+
+
+def load_study(path_or_text: str | Path, source: str | None = None) -> LoadedStudy:
+    """Read and validate a study file (or YAML text with ``source`` naming it)."""
+    if source is None:
+        path = Path(path_or_text)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise StudyError(str(path), None, (), f"cannot read the study: {exc.strerror}") from None
+        source, base = str(path), path.parent
+    else:
+        text, base = str(path_or_text), Path(".")
+    data, marks = load_yaml(text, source)
+    if not isinstance(data, dict):
+        raise StudyError(source, 1, (), "a study is a mapping with keys name, blocks, connections, simulation, ...")
+    try:
+        config = StudyConfig.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, data, marks, source) from None
+    return LoadedStudy(config=config, source=source, base=base, marks=marks)
+
+
+def _data_path(loc: tuple, data: Any) -> tuple:
+    """Drop pydantic's union tags and validator names from ``loc``: keep keys present in the data."""
+    path: list[Any] = []
+    node = data
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            path.append(part)
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            path.append(part)
+            node = node[part]
+    return tuple(path)
+
+
+def _first_error(exc: ValidationError, data: Any, marks: Marks, source: str) -> StudyError:
+    err = exc.errors(include_url=False)[0]
+    path = _data_path(tuple(err["loc"]), data)
+    msg = err["msg"]
+    if err["type"] == "unknown_key":
+        path = path + (err["ctx"]["key"],)
+    elif err["type"] == "missing":
+        msg = f"missing key {err['loc'][-1]!r}"
+    elif err["type"] == "union_tag_invalid":
+        tags = [t.strip(" '") for t in err["ctx"]["expected_tags"].split(",")]
+        got = str(err["ctx"]["tag"])
+        close = difflib.get_close_matches(got, tags, n=3)
+        hint = f"did you mean {', '.join(map(repr, close))}?" if close else f"known: {', '.join(tags)}"
+        path = path + ("type",)
+        msg = f"unknown type {got!r}; {hint}"
+    elif err["type"] == "union_tag_not_found":
+        msg = f"missing key 'type' ({err['ctx']['expected_tags']})"
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if err["type"] not in ("unknown_key", "missing", "union_tag_invalid", "union_tag_not_found") and "input" in err \
+            and not isinstance(err["input"], (dict, list)):
+        msg += f" (got {err['input']!r})"
+    return StudyError(source, line_of(marks, path), path, msg)
+
+
+__all__ = ["StudyConfig", "LoadedStudy", "StudyError", "load_study", "CheckSpec", "BlockSpec", "VariantSpec",
+           "SimulationSpec"]
