@@ -29,7 +29,8 @@ class DivergenceError(RuntimeError):
 def suggest(name: str, known: Iterable[str]) -> str:
     """'; did you mean ...?' for near misses of ``name`` in ``known`` (or the known list)."""
     known = list(known)
-    close = difflib.get_close_matches(name, known, n=3)
+    lower = {k.lower(): k for k in known}  # case-insensitive: 'R' suggests 'r'
+    close = [lower[c] for c in difflib.get_close_matches(name.lower(), list(lower), n=3)]
     if close:
         return f"; did you mean {', '.join(map(repr, close))}?"
     return f"; known: {', '.join(known) if known else 'none'}"

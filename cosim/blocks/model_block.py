@@ -10,7 +10,6 @@ communication step).
 
 from __future__ import annotations
 
-import difflib
 import math
 from functools import lru_cache
 from typing import Any, Mapping
@@ -23,9 +22,9 @@ from cosim.model import Model
 
 
 def _unknown(block: str, what: str, name: str, known: list[str]) -> ValueError:
-    close = difflib.get_close_matches(name, known, n=3)
-    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else f"; known: {', '.join(known) or 'none'}"
-    return ValueError(f"block {block!r} has no {what} {name!r}{hint}")
+    from cosim.errors import suggest
+
+    return ValueError(f"block {block!r} has no {what} {name!r}{suggest(name, known)}")
 
 
 def rk4_steps(f: ca.Function, n: int) -> ca.Function:
