@@ -1,5 +1,6 @@
 /* FMI 2.0 CS test FMU: kinematic differential-drive robot, RK4 with nsub sub-steps.
- * der(x) = r/2 (wR+wL) cos(theta), der(y) = r/2 (wR+wL) sin(theta), der(theta) = r/W (wR-wL). */
+ * der(x) = r/2 (wR+wL) cos(theta), der(y) = r/2 (wR+wL) sin(theta), der(theta) = r/W (wR-wL)
+ * (inputs omega_R = wR, omega_L = wL, as the ddr_kinematic model). */
 #define N_REAL 10
 #define N_INT 1
 #define N_BOOL 0

@@ -31,10 +31,10 @@
     <ScalarVariable name="der(theta)" valueReference="5" causality="local" variability="continuous" initial="calculated">
       <Real derivative="3"/>
     </ScalarVariable>
-    <ScalarVariable name="wR" valueReference="6" causality="input" variability="continuous">
+    <ScalarVariable name="omega_R" valueReference="6" causality="input" variability="continuous">
       <Real start="0" unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="wL" valueReference="7" causality="input" variability="continuous">
+    <ScalarVariable name="omega_L" valueReference="7" causality="input" variability="continuous">
       <Real start="0" unit="rad/s"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="8" causality="parameter" variability="fixed" initial="exact">
