@@ -1,0 +1,123 @@
+"""SSP 1.0 archives: a System's composition as SystemStructure.ssd + one FMI 2 CS FMU per block.
+
+    export_ssp(system, "loop.ssp", Experiment(stop_time=20.0, step_size=0.01))
+    fmpy.ssp.simulation.simulate_ssp("loop.ssp", stop_time=20.0, step_size=0.01)
+
+Each block's FMU carries that block's parameter values and start values as its
+own start values, so a reader that ignores ParameterBindings (FMPy does) still
+runs the study's parameters; the same values are also bound in the SSD. Only
+connected inputs get connectors: an importer drives every input connector, and
+unconnected inputs keep their defaults as FMU start values.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import casadi as ca
+
+from cosim.export.archive import write_archive
+from cosim.export.description import Experiment, ExportError, real, to_bytes
+from cosim.export.fmi2_cs import export_fmi2_cs
+from cosim.model import Model, Variable
+
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+for _prefix, _uri in NS.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(tag: str) -> str:
+    prefix, name = tag.split(":")
+    return f"{{{NS[prefix]}}}{name}"
+
+
+def block_model(block) -> Model:
+    """A native block (model, field, stateless signal) as a Model with the block's own values."""
+    name = block.name
+    if not getattr(block, "is_native", False):
+        raise ExportError(f"block {name!r}: only native blocks (models, fields, signals) can be exported to SSP, "
+                          f"not {type(block).__name__}")
+    sym = block.to_casadi()
+    t = sym.h.sparsity_in(0)
+    depends_on_time = sym.f.jac_sparsity(0, 0).nnz() or sym.h.jac_sparsity(0, 0).nnz()
+    if sym.nw or len(sym.d0) or depends_on_time or not t.is_scalar():
+        raise ExportError(f"block {name!r}: it depends on time, noise or discrete states, which an FMU of its "
+                          "equations cannot reproduce")
+    declared = getattr(getattr(block, "model", None), "variables", {})
+
+    def meta(var: str) -> dict:
+        v = declared.get(var)
+        return {"unit": v.unit, "description": v.description, "min": v.min, "max": v.max} if v else {}
+
+    variables = [Variable(s, "state", float(x0), **meta(s)) for s, x0 in zip(sym.states, sym.x0)]
+    for n, port in block.inputs.items():
+        start = 0.0 if port.default is None else float(port.default)
+        variables.append(Variable(n, "input", start, port.unit, port.description, port.min, port.max))
+    variables += [Variable(n, "parameter", float(v), **meta(n)) for n, v in zip(sym.params, sym.p0)]
+    for n, port in block.outputs.items():
+        if n not in sym.states:
+            variables.append(Variable(n, "output", 0.0, port.unit, port.description, port.min, port.max))
+    kind = ca.SX if sym.h.is_a("SXFunction") and sym.f.is_a("SXFunction") else ca.MX
+    x, u, p = kind.sym("x", len(sym.states)), kind.sym("u", len(block.inputs)), kind.sym("p", len(sym.params))
+    empty = kind(0, 1)
+    f = ca.Function("f", [x, u, p], [sym.f(0, x, u, p, empty, empty)], ["x", "u", "p"], ["xdot"])
+    h = ca.Function("h", [x, u, p], [sym.h(0, x, u, p, empty, empty)], ["x", "u", "p"], ["y"])
+    return Model.from_functions(name, f"block {name} ({type(block).__name__})", variables, f, h,
+                                tuple(block.outputs))
+
+
+def system_structure(system, models: dict[str, Model], experiment: Experiment) -> ET.Element:
+    """The SystemStructure.ssd of ``system`` with ``models[block]`` at ``resources/<block>.fmu``."""
+    root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=system.name)
+    top = ET.SubElement(root, _q("ssd:System"), name=system.name)
+    connected = {dst for _, dst in system.connections}
+    if system.inputs:
+        connectors = ET.SubElement(top, _q("ssd:Connectors"))
+        for name in system.inputs:
+            ET.SubElement(ET.SubElement(connectors, _q("ssd:Connector"), name=name, kind="input"), _q("ssc:Real"))
+    elements = ET.SubElement(top, _q("ssd:Elements"))
+    for block, model in models.items():
+        comp = ET.SubElement(elements, _q("ssd:Component"), name=block, source=f"resources/{block}.fmu",
+                             type="application/x-fmu-sharedlibrary")
+        connectors = ET.SubElement(comp, _q("ssd:Connectors"))
+        driven = [n for n in model.inputs if f"{block}.{n}" in connected or f"{block}.{n}" in system.inputs]
+        for kind, names in (("input", driven), ("output", model.outputs)):
+            for n in names:
+                ET.SubElement(ET.SubElement(connectors, _q("ssd:Connector"), name=n, kind=kind), _q("ssc:Real"))
+        values = [(n, model.variables[n].start) for n in (*model.params, *model.states)]
+        if values:
+            binding = ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")), _q("ssd:ParameterBinding"))
+            pset = ET.SubElement(ET.SubElement(binding, _q("ssd:ParameterValues")), _q("ssv:ParameterSet"),
+                                 version="1.0", name=block)
+            params = ET.SubElement(pset, _q("ssv:Parameters"))
+            for n, v in values:
+                ET.SubElement(ET.SubElement(params, _q("ssv:Parameter"), name=n), _q("ssv:Real"), value=real(v))
+    connections = ET.SubElement(top, _q("ssd:Connections"))
+    for src, dst in system.connections:
+        (sb, sv), (db, dv) = src.split(".", 1), dst.split(".", 1)
+        ET.SubElement(connections, _q("ssd:Connection"), startElement=sb, startConnector=sv, endElement=db,
+                      endConnector=dv)
+    for ext, (db, dv) in system.external.items():
+        ET.SubElement(connections, _q("ssd:Connection"), startConnector=ext, endElement=db, endConnector=dv)
+    ET.SubElement(root, _q("ssd:DefaultExperiment"), startTime=real(experiment.start_time),
+                  stopTime=real(experiment.stop_time))
+    return root
+
+
+def export_ssp(system, path: str | os.PathLike, experiment: Experiment = Experiment()) -> Path:
+    """Write ``system`` as an SSP archive (one FMI 2 CS FMU per block) at ``path``; return the path."""
+    models = {name: block_model(block) for name, block in system.blocks.items()}
+    entries: dict[str, bytes] = {}
+    with tempfile.TemporaryDirectory(prefix="cosim-ssp-") as tmp:
+        for name, model in models.items():
+            fmu = export_fmi2_cs(model, Path(tmp) / f"{name}.fmu", experiment)
+            entries[f"resources/{name}.fmu"] = fmu.read_bytes()
+    entries["SystemStructure.ssd"] = to_bytes(system_structure(system, models, experiment))
+    return write_archive(path, entries)
+
+

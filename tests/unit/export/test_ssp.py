@@ -1,0 +1,97 @@
+"""SSP export: FMPy's SSP reader validates, loads and simulates the composition."""
+
+from __future__ import annotations
+
+import zipfile
+
+import casadi as ca
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssd
+from fmpy.validation import validate_fmu
+
+from cosim.blocks.field_block import FieldBlock
+from cosim.blocks.model_block import ModelBlock
+from cosim.blocks.signals import Saturation, UniformNoise
+from cosim.export.description import Experiment, ExportError
+from cosim.export.reference import rk4
+from cosim.export.ssp import block_model, export_ssp
+from cosim.system import System
+
+STEP, STOP = 0.01, 3.0
+
+
+def loop(extra=()) -> System:
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    field = ca.Function("centerline", [x, y], [-x + y**2 / 2, ca.SX(1.0) + 0 * x, -y])
+    blocks = [ModelBlock("robot", "fsr_kinematic", start={"y": -1.0, "theta": np.pi / 2}),
+              FieldBlock("field", field), ModelBlock("ctrl", "sync_kinematic_fsr", params={"K1": 1.0, "K2": 4.0}),
+              Saturation("sat", -0.5, 0.5, channels=["omega_h", "phi"]), *extra]
+    return System("loop", blocks, [
+        ("robot.x", "field.x"), ("robot.y", "field.y"),
+        ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"), ("robot.theta", "ctrl.theta"),
+        ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
+        ("ctrl.omega_h", "sat.u_omega_h"), ("ctrl.phi", "sat.u_phi"),
+        ("sat.y_omega_h", "robot.omega_h"), ("sat.y_phi", "robot.phi")])
+
+
+@pytest.fixture(scope="module")
+def ssp(tmp_path_factory):
+    system = loop()
+    return system, export_ssp(system, tmp_path_factory.mktemp("ssp") / "loop.ssp", Experiment(stop_time=STOP,
+                                                                                               step_size=STEP))
+
+
+def fmpy_scheme(system: System, n: int) -> dict[str, np.ndarray]:
+    """FMPy's SSP loop natively: every component steps with the connector values of the previous
+    step (all zero at first), then connections copy outputs to inputs."""
+    models = {b: block_model(blk) for b, blk in system.blocks.items()}
+    states = {b: m.x0 for b, m in models.items()}
+    values = {f"{b}.{v}": 0.0 for b, m in models.items() for v in (*m.inputs, *m.outputs)}
+    rows = []
+    for _ in range(n):
+        for b, m in models.items():
+            u = [values[f"{b}.{i}"] for i in m.inputs]
+            xs, ys = rk4(m, states[b], u, m.p0, STEP, 1, STEP)
+            states[b] = xs[-1]
+            values.update({f"{b}.{o}": float(v) for o, v in zip(m.outputs, ys[-1])})
+        for src, dst in system.connections:
+            values[dst] = values[src]
+        rows.append(dict(values))
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def test_ssd_validates_and_every_fmu_validates(ssp, tmp_path):
+    system, path = ssp
+    ssd = read_ssd(str(path), validate=True)
+    assert [c.name for c in ssd.system.elements] == list(system.blocks)
+    with zipfile.ZipFile(path) as zf:
+        for block in system.blocks:
+            (tmp_path / f"{block}.fmu").write_bytes(zf.read(f"resources/{block}.fmu"))
+            assert validate_fmu(str(tmp_path / f"{block}.fmu")) == []
+
+
+def test_fmpy_simulates_the_ssp_like_the_native_blocks(ssp):
+    system, path = ssp
+    result = simulate_ssp(str(path), stop_time=STOP, step_size=STEP)
+    native = fmpy_scheme(system, len(result))
+    for column, values in native.items():
+        np.testing.assert_allclose(result[column], values, rtol=1e-9, atol=1e-12, err_msg=column)
+    assert np.max(np.abs(result["sat.y_omega_h"])) == 0.5  # the saturation acts
+    assert result["robot.y"][-1] > -0.5  # and the robot heads for the centerline
+
+
+def test_parameters_are_bound_and_carried_by_the_fmus(ssp):
+    _, path = ssp
+    ctrl = next(c for c in read_ssd(str(path)).system.elements if c.name == "ctrl")
+    values = {p.name: float(p.value) for p in ctrl.parameterBindings[0].parameterValues[0].parameters}
+    assert values["K1"] == 1.0 and values["K2"] == 4.0
+    assert block_model(loop().blocks["robot"]).variables["theta"].start == np.pi / 2
+
+
+def test_noise_blocks_are_refused_with_the_block_name(tmp_path):
+    noise = UniformNoise("noise", -0.2, 0.2, seed=1)
+    with pytest.raises(ExportError, match="block 'noise'.*noise"):
+        export_ssp(System("noisy", [noise], [], inputs=["noise.u"]), tmp_path / "noisy.ssp")
+    assert not list(tmp_path.iterdir())
