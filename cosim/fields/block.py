@@ -1,0 +1,257 @@
+"""The field block: V and guidance (gx, gy) at any point as one ``casadi.Function``.
+
+``Field.function`` maps scalar ``(x, y) -> (V, gx, gy)``.  Grid fields use a C2
+tensor-product cubic B-spline (:class:`GridSpline`, evaluated by
+``casadi.Function.bspline``) and accept MX symbols (CasADi's B-spline node has
+no SX form); analytic fields are plain expressions and accept SX and MX.
+
+For the Dirichlet HPF the spline represents L = log(1 - V) rather than V:
+V itself is 1 to double precision far from the target (exponentially flat), L is
+not.  Then V = 1 - exp(L) and -grad V = exp(L) grad L (eq 2), and the normalized
+guidance uses the direction of grad L, which is the same direction.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import casadi as ca
+import numpy as np
+import yaml
+from pydantic import TypeAdapter, ValidationError
+from scipy import ndimage
+from scipy.interpolate import NdBSpline
+
+from .errors import FieldError
+from .formula import parse_expression
+from .solvers import GridSolution, solve
+from .spec import (CenterlineFieldSpec, FieldSpec, FormulaFieldSpec, GridFieldSpec, GuidanceSpec,
+                   PointFieldSpec)
+from .workspace import Workspace
+
+
+class Field:
+    """A guidance field: ``function`` (x, y) -> (V, gx, gy) plus its workspace and solution, if any."""
+
+    def __init__(self, name: str, function: ca.Function, guidance: GuidanceSpec,
+                 target: np.ndarray | None = None, workspace: Workspace | None = None,
+                 solution: GridSolution | None = None, spec: object = None):
+        self.name = name
+        self.function = function
+        self.guidance = guidance
+        self.target = None if target is None else np.asarray(target, float)
+        self.workspace = workspace
+        self.solution = solution
+        self.spec = spec
+
+    @property
+    def start(self) -> np.ndarray | None:
+        return None if self.workspace is None else self.workspace.start
+
+    def direction(self, points: np.ndarray) -> np.ndarray:
+        """A positive multiple of the guidance (gx, gy) at many points (N, 2); grid fields override
+        this with a fast spline evaluation."""
+        _, gx, gy = self.evaluate(points)
+        return np.column_stack([gx, gy])
+
+    def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """V, gx, gy at many points (N, 2) at once."""
+        p = np.atleast_2d(np.asarray(points, float))
+        out = self.function.map(len(p))(p[:, 0][None, :], p[:, 1][None, :])
+        return tuple(np.asarray(o).ravel() for o in out)
+
+    def __repr__(self) -> str:
+        return f"Field({self.name!r}, {self.function})"
+
+
+def _guided(name: str, x, y, V, raw_x, raw_y, grad_x, grad_y, target, g: GuidanceSpec) -> ca.Function:
+    """Assemble the block function; raw_* is any positive multiple of -grad V (used for direction)."""
+    if g.mode == "gradient":
+        gx, gy = grad_x, grad_y  # eq 2: X' = -grad V
+    else:
+        norm = ca.sqrt(raw_x ** 2 + raw_y ** 2 + g.delta ** 2)
+        slow = 1.0
+        if target is not None:
+            rho2 = (x - target[0]) ** 2 + (y - target[1]) ** 2
+            slow = ca.sqrt(rho2 / (rho2 + g.radius ** 2))
+        gx, gy = g.scale * slow * raw_x / norm, g.scale * slow * raw_y / norm
+    return ca.Function(name, [x, y], [V, gx, gy], ["x", "y"], ["V", "gx", "gy"])
+
+
+def _analytic(spec, V_of) -> ca.Function:
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    V, gx, gy = V_of(x, y)
+    target = getattr(spec, "target", None)
+    return _guided(spec.name, x, y, V, gx, gy, gx, gy, target, spec.guidance)
+
+
+def point_field(spec: PointFieldSpec) -> Field:
+    """Paper 7.1 free-space attractor.  V = gain/2 |X - X_T|^2 (not harmonic: the harmonic
+    log|X - X_T| is singular at the target); -grad V = -gain (X - X_T) slows smoothly at the target."""
+    tx, ty = spec.target
+
+    def V_of(x, y):
+        return 0.5 * spec.gain * ((x - tx) ** 2 + (y - ty) ** 2), -spec.gain * (x - tx), -spec.gain * (y - ty)
+
+    return Field(spec.name, _analytic(spec, V_of), spec.guidance, target=np.asarray(spec.target), spec=spec)
+
+
+def centerline_field(spec: CenterlineFieldSpec) -> Field:
+    """Paper 7.2 figure 22: move along +x (direction -1: -x, 7.11) at ``speed`` and keep y = y0."""
+    s = spec.direction * spec.speed
+
+    def V_of(x, y):
+        return -s * x + 0.5 * spec.gain * (y - spec.y0) ** 2, s + 0 * x, -spec.gain * (y - spec.y0)
+
+    return Field(spec.name, _analytic(spec, V_of), spec.guidance, spec=spec)
+
+
+def formula_field(spec: FormulaFieldSpec, source: str = "field") -> Field:
+    reserved = {"x", "y"} & set(spec.parameters)
+    if reserved:
+        raise FieldError(f"{source}: parameters may not be named {sorted(reserved)}")
+
+    def V_of(x, y):
+        names = {"x": x, "y": y, **spec.parameters}
+        try:
+            V = parse_expression(spec.V, names, f"{source}: V")
+            gx = -ca.gradient(V, x) if spec.gx is None else parse_expression(spec.gx, names, f"{source}: gx")
+            gy = -ca.gradient(V, y) if spec.gy is None else parse_expression(spec.gy, names, f"{source}: gy")
+        except ValueError as exc:
+            raise FieldError(str(exc)) from None
+        return V + 0 * x, gx + 0 * x, gy + 0 * x
+
+    return Field(spec.name, _analytic(spec, V_of), spec.guidance,
+                 target=None if spec.target is None else np.asarray(spec.target), spec=spec)
+
+
+def wall_fill(values: np.ndarray, free: np.ndarray, lower: bool, penalty: float) -> np.ndarray:
+    """Values for non-free cells that repel: ``penalty`` below (``lower``) the local minimum of the
+    free values within two cells, or above their maximum, continued outward by nearest extension.
+
+    A local filter (not the nearest free value) keeps a thin wall between corridors whose
+    values differ by many orders from leaking one corridor's values into the other.
+    """
+    sign = 1.0 if lower else -1.0
+    filled = np.where(free, sign * values, np.inf)
+    m = ndimage.minimum_filter(filled, size=5, mode="nearest")
+    hole = ~np.isfinite(m)
+    if hole.any():
+        dist, (ii, jj) = ndimage.distance_transform_edt(hole, return_indices=True)
+        m = np.where(hole, m[ii, jj] + penalty * dist, m)
+    return np.where(free, values, sign * (m - penalty))
+
+
+class GridSpline:
+    """Cubic B-spline with the (padded, wall-filled) cell values as coefficients.
+
+    A quasi-interpolant rather than an interpolating spline: each value is a convex
+    combination of the 4x4 nearest cell values, so it is C2, O(h^2) accurate, local,
+    and cannot ring (an interpolating spline overshoots at walls and, being global,
+    would carry one corridor's values into a neighbouring corridor many orders smaller).
+    """
+
+    PAD = 2
+
+    def __init__(self, ws: Workspace, coefficients: np.ndarray):
+        if min(ws.nx, ws.ny) < 2:
+            raise FieldError(f"{ws.source}: a grid field needs at least 2 cells per axis, got {ws.nx}x{ws.ny}")
+        self.ws = ws
+        self.coefficients = coefficients  # (ny + 2 PAD, nx + 2 PAD)
+        ky, kx = coefficients.shape
+        self.tx = ws.x[0] + ws.hx * (np.arange(kx + 4) - 2 - self.PAD)
+        self.ty = ws.y[0] + ws.hy * (np.arange(ky + 4) - 2 - self.PAD)
+        self._nd = NdBSpline((self.tx, self.ty), coefficients.T, 3)
+
+    def clamp(self, points: np.ndarray) -> np.ndarray:
+        x0, x1, y0, y1 = self.ws.extent
+        return np.column_stack([np.clip(points[:, 0], x0, x1), np.clip(points[:, 1], y0, y1)])
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        p = self.clamp(points)
+        return np.column_stack([self._nd(p, nu=(1, 0)), self._nd(p, nu=(0, 1))])
+
+    def casadi(self, name: str) -> tuple[ca.MX, ca.MX, ca.MX]:
+        """(x, y, s(x, y)) as MX, inputs clamped to the extent."""
+        spline = ca.Function.bspline(f"{name}_spline", [self.tx.tolist(), self.ty.tolist()],
+                                     self.coefficients.ravel().tolist(), [3, 3], 1)
+        x0, x1, y0, y1 = self.ws.extent
+        x, y = ca.MX.sym("x"), ca.MX.sym("y")
+        return x, y, spline(ca.vertcat(ca.fmin(ca.fmax(x, x0), x1), ca.fmin(ca.fmax(y, y0), y1)))
+
+
+def grid_spline(solution: GridSolution) -> GridSpline:
+    """The spline of log U (Dirichlet-type fields; walls below) or of V (walls above, mildly)."""
+    ws = solution.workspace
+    free = ~solution.problem.fixed | solution.problem.anchor
+    p = GridSpline.PAD
+    free_pad = np.pad(free, p, constant_values=False)
+    if solution.log_u is not None:
+        data = np.pad(np.where(free, solution.log_u, 0.0), p)
+        return GridSpline(ws, wall_fill(data, free_pad, lower=True, penalty=1.0))
+    span = float(np.ptp(solution.V[free])) or 1.0
+    data = wall_fill(solution.V, free, lower=False, penalty=0.02 * span / max(ws.nx, ws.ny))
+    return GridSpline(ws, np.pad(data, p, mode="edge"))  # no-flux walls: replicate the edge
+
+
+def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSpec = GuidanceSpec(),
+               spec: object = None) -> Field:
+    """The field block of a solved grid field."""
+    ws = solution.workspace
+    spline = grid_spline(solution)
+    x, y, s = spline.casadi(name)
+    dsx, dsy = ca.gradient(s, x), ca.gradient(s, y)
+    if solution.log_u is not None:
+        U = ca.exp(s)
+        function = _guided(name, x, y, 1 - U, dsx, dsy, U * dsx, U * dsy, ws.target, guidance)
+        direction = spline.gradient
+    else:
+        function = _guided(name, x, y, s, -dsx, -dsy, -dsx, -dsy, ws.target, guidance)
+        direction = lambda p: -spline.gradient(p)  # noqa: E731
+    field = Field(name, function, guidance, target=ws.target, workspace=ws, solution=solution, spec=spec)
+    field.direction = direction
+    return field
+
+
+def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -> Field:
+    """A :class:`Field` from a validated spec."""
+    if isinstance(spec, GridFieldSpec):
+        ws = Workspace(spec.workspace, base=base, source=source)
+        return grid_field(solve(ws, spec.solver), spec.name, spec.guidance, spec)
+    if isinstance(spec, PointFieldSpec):
+        return point_field(spec)
+    if isinstance(spec, CenterlineFieldSpec):
+        return centerline_field(spec)
+    return formula_field(spec, source)
+
+
+def parse_field_spec(data: dict, source: str = "field"):
+    """Validate a field mapping (the ``field:`` section of a study, or a field file)."""
+    if not isinstance(data, dict):
+        raise FieldError(f"{source}: expected a mapping for the field, got {type(data).__name__}")
+    if "field" in data and "type" not in data and "workspace" not in data:
+        data = data["field"]
+        if not isinstance(data, dict):
+            raise FieldError(f"{source}: 'field' must be a mapping")
+    if "type" not in data and "workspace" in data:
+        data = {**data, "type": "grid"}
+    try:
+        return TypeAdapter(FieldSpec).validate_python(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = ".".join(str(p) for p in first["loc"])
+        raise FieldError(f"{source}: key '{loc}': {first['msg']} (got {first.get('input')!r})") from None
+
+
+def load_field(spec: dict | str | pathlib.Path, base: pathlib.Path | None = None) -> Field:
+    """Load, validate, solve and wrap a field: a YAML path or the dict of a study's ``field:`` section."""
+    if isinstance(spec, (str, pathlib.Path)):
+        path = pathlib.Path(spec)
+        if not path.exists():
+            raise FieldError(f"field file {path} does not exist")
+        try:
+            data = yaml.safe_load(path.read_text())
+        except yaml.YAMLError as exc:
+            raise FieldError(f"{path}: not valid YAML: {exc}") from None
+        return build_field(parse_field_spec(data, str(path)), base=path.parent, source=str(path))
+    return build_field(parse_field_spec(spec), base=base)

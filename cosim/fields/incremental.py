@@ -1,0 +1,67 @@
+"""Incremental update (paper section 2.2): an obstacle added to a solved field is
+re-solved only in a box around it, warm-started, with the old solution as the
+box's boundary values."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .problem import GridProblem
+from .solvers import GridSolution, _log_u, build_problem, solve_linear
+from .workspace import Shape
+
+
+@dataclass(frozen=True)
+class IncrementalInfo:
+    """Where and how fast the local re-solve ran."""
+
+    box: tuple[int, int, int, int]  # row0, row1, col0, col1 (half open)
+    cells: int
+    seconds: float
+    residual: float
+
+
+def _unknown(solution: GridSolution) -> np.ndarray:
+    return 1.0 - solution.V if solution.log_u is not None else solution.V
+
+
+def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None,
+                 backend: str = "multigrid") -> tuple[GridSolution, IncrementalInfo]:
+    """The solution with ``shape`` added, re-solved in its bounding box grown by ``margin`` cells
+    (default: the box's own size plus 4, on each side)."""
+    if solution.spec.method == "directional":
+        raise ValueError("incremental update is not available for method 'directional' (sigma depends on V globally)")
+    t0 = time.perf_counter()
+    ws = solution.workspace.with_obstacle(shape)
+    problem = build_problem(ws, solution.spec)
+    changed = problem.fixed != solution.problem.fixed
+    u_old = _unknown(solution)
+    if not changed.any():
+        return solution, IncrementalInfo((0, 0, 0, 0), 0, time.perf_counter() - t0, 0.0)
+    rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    pad = margin if margin is not None else max(rows[-1] - rows[0], cols[-1] - cols[0]) + 5
+    ny, nx = problem.shape
+    r0, r1 = max(0, rows[0] - pad), min(ny, rows[-1] + 1 + pad)
+    c0, c1 = max(0, cols[0] - pad), min(nx, cols[-1] + 1 + pad)
+    g = problem.edge_values()
+    ghost = {
+        "left": u_old[r0:r1, c0 - 1] if c0 > 0 else g["left"][r0:r1],
+        "right": u_old[r0:r1, c1] if c1 < nx else g["right"][r0:r1],
+        "bottom": u_old[r0 - 1, c0:c1] if r0 > 0 else g["bottom"][c0:c1],
+        "top": u_old[r1, c0:c1] if r1 < ny else g["top"][c0:c1],
+    }
+    box = (slice(r0, r1), slice(c0, c1))
+    local = GridProblem(problem.cx[r0:r1, c0:c1 + 1], problem.cy[r0:r1 + 1, c0:c1], problem.fixed[box],
+                        problem.values[box], problem.anchor[box], ghost)
+    u_box, info = solve_linear(local, backend, solution.spec.tol, x0=u_old[box])
+    u = u_old.copy()
+    u[problem.fixed] = problem.values[problem.fixed]
+    u[box] = u_box
+    if solution.log_u is not None:
+        new = GridSolution(ws, solution.spec, problem, 1.0 - u, _log_u(ws, u, problem), info)
+    else:
+        new = GridSolution(ws, solution.spec, problem, u, None, info)
+    return new, IncrementalInfo((r0, r1, c0, c1), local.fixed.size, time.perf_counter() - t0, info.residual)

@@ -1,0 +1,180 @@
+"""The BVP variants of paper section 2.1 on a :class:`Workspace` grid.
+
+- ``dirichlet``: the classic HPF, walls and obstacles V = 1, target V = 0.  Solved as
+  U = 1 - V (U = 0 on walls, 1 at the target) so that the exponentially small
+  values of U far from the target keep their relative precision (see ``log_u``).
+- ``neumann`` (eq 1): dV/dn = 0 on walls and obstacles, V(X_S) = 1, V(X_T) = 0.
+- ``oriented`` (eq 3): eq 1 plus V(X_T + eps h) = 1.
+- ``gamma`` (eq 6): div(gamma grad V) = 0, V(X_S) = 1, V(X_T) = 0, gamma = 0 forbidden;
+  the paper states no wall condition, so walls are no-flux as in eq 1.
+- ``directional`` (eq 4-5): Dirichlet walls as the classic HPF, with the
+  conductivity sigma of eq 5 in Omega'; see :mod:`cosim.fields.directional`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.sparse.linalg as spl
+from pydantic import BaseModel, ConfigDict, Field as PydField
+
+from .errors import FieldError
+from .multigrid import SolveInfo, solve_multigrid
+from .problem import GridProblem, assemble
+from .workspace import Point, Shape, Workspace
+
+Method = Literal["dirichlet", "neumann", "oriented", "directional", "gamma"]
+DIRECT_LIMIT = 250_000  # free cells up to which "auto" factorizes (componentwise-accurate for flat fields)
+
+
+class DirectionalRegion(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    region: Shape
+    direction: Point
+
+
+class DirectionalSpec(BaseModel):
+    """Eq 5: sigma = sigma_f where -grad V . Lambda > 0, else sigma_b, inside the regions Omega'."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    regions: list[DirectionalRegion] = PydField(min_length=1)
+    sigma_f: float = PydField(1.0, gt=0)
+    sigma_b: float = PydField(0.01, gt=0)
+    max_iter: int = PydField(60, ge=1)
+    relaxation: float = PydField(0.5, gt=0, le=1)
+
+
+class SolverSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    method: Method = "dirichlet"
+    tol: float = PydField(1e-8, gt=0, lt=1)
+    backend: Literal["auto", "direct", "multigrid"] = "auto"
+    epsilon: float | None = PydField(None, gt=0)  # eq 3 offset; default three cells
+    directional: DirectionalSpec | None = None
+
+
+@dataclass
+class GridSolution:
+    """A solved field: V at cell centres (and log(1 - V) for the Dirichlet HPF)."""
+
+    workspace: Workspace
+    spec: SolverSpec
+    problem: GridProblem
+    V: np.ndarray
+    log_u: np.ndarray | None
+    info: SolveInfo
+    outer_iterations: int = 0
+    switch_residual: float = 0.0
+
+
+def face_conductances(ws: Workspace, k: np.ndarray, dirichlet_edges: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Faces of div(k grad V) (eq 6): harmonic mean of the two cells' k, scaled for the cell aspect."""
+    rx, ry = ws.hy / ws.hx, ws.hx / ws.hy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hx = np.nan_to_num(2 * k[:, :-1] * k[:, 1:] / (k[:, :-1] + k[:, 1:]))
+        hy = np.nan_to_num(2 * k[:-1, :] * k[1:, :] / (k[:-1, :] + k[1:, :]))
+    cx = np.zeros((ws.ny, ws.nx + 1))
+    cy = np.zeros((ws.ny + 1, ws.nx))
+    cx[:, 1:-1] = rx * hx
+    cy[1:-1, :] = ry * hy
+    if dirichlet_edges:
+        cx[:, 0], cx[:, -1] = 2 * rx * k[:, 0], 2 * rx * k[:, -1]
+        cy[0, :], cy[-1, :] = 2 * ry * k[0, :], 2 * ry * k[-1, :]
+    return cx, cy
+
+
+def _point_cell(ws: Workspace, point: np.ndarray, name: str) -> tuple[int, int]:
+    cell = ws.cell_of(point)
+    if ws.blocked[cell] or not ws.in_domain(point)[0]:
+        raise FieldError(f"{ws.source}: {name} {np.round(point, 6).tolist()} is not in free space")
+    return cell
+
+
+def build_problem(ws: Workspace, spec: SolverSpec,
+                  sigma: tuple[np.ndarray, np.ndarray] | None = None) -> GridProblem:
+    """The discrete BVP of ``spec.method`` (``sigma``: eq 5 factors of the interior x and y faces)."""
+    shape = (ws.ny, ws.nx)
+    fixed = np.zeros(shape, bool)
+    values = np.zeros(shape)
+    anchor = np.zeros(shape, bool)
+    target = ws.cell_of(ws.target)
+    unreachable = ws.blocked | ~ws.reachable()
+    if spec.method in ("dirichlet", "directional"):
+        cx, cy = face_conductances(ws, np.ones(shape), dirichlet_edges=True)
+        if sigma is not None:
+            cx[:, 1:-1] *= sigma[0]
+            cy[1:-1, :] *= sigma[1]
+        fixed |= unreachable
+        # solved for U = 1 - V: U = 0 on walls and obstacles, U(X_T) = 1
+        fixed[target], values[target], anchor[target] = True, 1.0, True
+        return GridProblem(cx, cy, fixed, values, anchor, {})
+    if ws.start is None:
+        raise FieldError(f"{ws.source}: method {spec.method!r} needs a start point (V(X_S) = 1, eq 1)")
+    k = np.where(unreachable, 0.0, 1.0)
+    if spec.method == "gamma":
+        if ws.gamma is None:
+            raise FieldError(f"{ws.source}: method 'gamma' needs a map with kind: gamma (eq 6)")
+        k = np.where(unreachable, 0.0, ws.gamma)
+    cx, cy = face_conductances(ws, k, dirichlet_edges=False)
+    fixed |= unreachable
+    values[unreachable] = 1.0
+    points = [(ws.target, 0.0, "target"), (ws.start, 1.0, "start")]
+    if spec.method == "oriented":
+        if ws.spec.target_direction is None:
+            raise FieldError(f"{ws.source}: method 'oriented' (eq 3) needs target_direction")
+        h = np.asarray(ws.spec.target_direction, float)
+        if np.linalg.norm(h) == 0:
+            raise FieldError(f"{ws.source}: target_direction must be a non-zero vector")
+        eps = spec.epsilon if spec.epsilon is not None else 3 * max(ws.hx, ws.hy)
+        points.append((ws.target + eps * h / np.linalg.norm(h), 1.0, "X_T + eps h"))  # eq 3
+    for p, v, name in points:
+        cell = _point_cell(ws, p, name)
+        fixed[cell], values[cell], anchor[cell] = True, v, True
+    if ws.cell_of(ws.start) == target:
+        raise FieldError(f"{ws.source}: start {ws.start.tolist()} and target {ws.target.tolist()} share one grid cell")
+    return GridProblem(cx, cy, fixed, values, anchor, {})
+
+
+def solve_linear(problem: GridProblem, backend: str = "auto", tol: float = 1e-8,
+                 x0: np.ndarray | None = None) -> tuple[np.ndarray, SolveInfo]:
+    """Solve a :class:`GridProblem` by sparse LU ("direct") or GMG-PCG ("multigrid")."""
+    n_free = int((~problem.fixed).sum())
+    if backend == "direct" or (backend == "auto" and n_free <= DIRECT_LIMIT):
+        t0 = time.perf_counter()
+        a, b, cells = assemble(problem)
+        u = problem.initial()
+        if cells.size:
+            u.ravel()[cells] = spl.splu(a.tocsc()).solve(b)
+        return u, SolveInfo(1, problem.relative_residual(u), time.perf_counter() - t0, "splu")
+    return solve_multigrid(problem, tol=tol, x0=x0)
+
+
+def _log_u(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
+    """log U on free cells, extended into obstacles as decreasing by 2 per cell of distance (repelling)."""
+    from scipy import ndimage
+
+    free = ~problem.fixed | problem.anchor
+    if (u[free] <= 1e-300).any():
+        n = int((u[free] <= 1e-300).sum())
+        raise FieldError(f"{ws.source}: the Dirichlet field is too flat for double precision in {n} free cells "
+                         "(U = 1 - V underflows); use a coarser grid or method neumann")
+    logu = np.full(u.shape, -np.inf)
+    logu[free] = np.log(u[free])
+    dist, (ii, jj) = ndimage.distance_transform_edt(~free, return_indices=True)
+    return np.where(free, logu, logu[ii, jj] - 2.0 * dist)
+
+
+def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
+    """Solve the BVP named by ``spec.method`` on ``ws``."""
+    if spec.method == "directional":
+        from .directional import solve_directional
+
+        return solve_directional(ws, spec)
+    problem = build_problem(ws, spec)
+    u, info = solve_linear(problem, spec.backend, spec.tol)
+    if spec.method == "dirichlet":
+        return GridSolution(ws, spec, problem, 1.0 - u, _log_u(ws, u, problem), info)
+    return GridSolution(ws, spec, problem, u, None, info)
