@@ -18,7 +18,7 @@ term vanishes and the closed forms hold; in general it does not and Xi can rise.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import casadi as ca
 import numpy as np
@@ -65,7 +65,36 @@ def _role(model: Model, role: str, value: Role, x: ca.SX, p: ca.SX) -> ca.SX:
                              f"parameter (states: {', '.join(model.states)}; params: {', '.join(model.params)})")
 
 
-def _build(name: str, model: Model, field: Any, roles: Mapping[str, Role], xi_of) -> Lyapunov:
+def as_model(target: Any) -> Model:
+    """A Model as is; a native System flattened (``cosim.fused.flatten``): names ``block.variable``."""
+    if isinstance(target, Model):
+        return target
+    if hasattr(target, "blocks"):
+        from cosim.fused import flatten
+
+        return flatten(target)
+    raise TypeError(f"expected a Model or a System, got {type(target).__name__}")
+
+
+def custom(target: Any, xi_of: Callable[[dict[str, ca.SX]], ca.SX], name: str = "Xi") -> Lyapunov:
+    """A user's candidate: ``xi_of`` maps the named states and parameters (SX) to Xi. Its derivative
+    is the full chain rule; it has no frozen-guidance split (``rotation`` is 0, ``xidot_paper = xidot``)."""
+    model = as_model(target)
+    x = ca.SX.sym("x", len(model.states))
+    u = ca.SX.sym("u", len(model.inputs))
+    p = ca.SX.sym("p", len(model.params))
+    named = {**dict(zip(model.states, ca.vertsplit(x))), **dict(zip(model.params, ca.vertsplit(p)))}
+    xi = ca.SX(xi_of(named))
+    total = ca.jtimes(xi, x, model.f(x, u, p))
+    args, names = [x, u, p], ["x", "u", "p"]
+    return Lyapunov(name, model, ca.Function("xi", [x, p], [xi], ["x", "p"], ["xi"]),
+                    ca.Function("xidot", args, [total], names, ["xidot"]),
+                    ca.Function("xidot_paper", args, [total], names, ["xidot_paper"]),
+                    ca.Function("rotation", args, [ca.SX(0.0)], names, ["rotation"]))
+
+
+def _build(name: str, target: Any, field: Any, roles: Mapping[str, Role], xi_of) -> Lyapunov:
+    model = as_model(target)
     fun = field_function(field)
     x = ca.SX.sym("x", len(model.states))
     u = ca.SX.sym("u", len(model.inputs))
@@ -88,17 +117,19 @@ def _build(name: str, model: Model, field: Any, roles: Mapping[str, Role], xi_of
                     ca.Function("rotation", args, [rotation], names, ["rotation"]))
 
 
-def prop1(model: Model, field: Any, *, x: Role = "x", y: Role = "y", theta: Role = "theta") -> Lyapunov:
-    """Xi = V(x, y) + 1/2 delta theta^2 of Prop 1 (eq 23), kinematic loops."""
+def prop1(model: Any, field: Any, *, x: Role = "x", y: Role = "y", theta: Role = "theta") -> Lyapunov:
+    """Xi = V(x, y) + 1/2 delta theta^2 of Prop 1 (eq 23) on a kinematic loop (Model or System);
+    roles name a state of the loop (or are numbers)."""
     return _build("Prop 1 (eq 23)", model, field, {"x": x, "y": y, "theta": theta},
                   lambda r, V, dth: V + 0.5 * dth**2)  # eq 23
 
 
-def prop5(model: Model, field: Any, *, x: Role = "x", y: Role = "y", theta: Role = "theta", v: Role = "v",
+def prop5(model: Any, field: Any, *, x: Role = "x", y: Role = "y", theta: Role = "theta", v: Role = "v",
           omega: Role = "omega", K1: Role = "K1", K2: Role = "K2", M: Role = "M", I: Role = "I") -> Lyapunov:
     """Xi = K1 M V + 1/2 K2 I dtheta^2 + 1/2 I thetadot^2 + 1/2 M v^2 of Prop 5 (eq 51), dynamic DDR loops.
 
-    Roles name a state or parameter of ``model`` (or are numbers); thetadot is the state ``omega``.
+    ``model``: the loop (Model or System); roles name a state or parameter of it (or are
+    numbers); thetadot is the state ``omega``.
     """
     roles = {"x": x, "y": y, "theta": theta, "v": v, "omega": omega, "K1": K1, "K2": K2, "M": M, "I": I}
     return _build("Prop 5 (eq 51)", model, field, roles,
@@ -185,6 +216,24 @@ def check_decreasing(lyap: Lyapunov, trajectory: Any, params: Mapping[str, float
         else:
             i += 1
     return MonotonicityReport(lyap.name, tolerance, t, xi, xidot, rot, tuple(rises))
+
+
+def xidot_at(lyap: Lyapunov, samples: Any, params: Mapping[str, float] | None = None) -> np.ndarray:
+    """dXi/dt at sampled states: an (n, n_states) array in ``model.states`` order, or a mapping /
+    DataFrame of state name -> n values (inputs, if the loop has any, at their starts)."""
+    m = lyap.model
+    if isinstance(samples, np.ndarray):
+        X = np.atleast_2d(np.asarray(samples, dtype=float))
+        if X.shape[1] != len(m.states):
+            raise ValueError(f"samples: expected (n, {len(m.states)}) for states {list(m.states)}, got {X.shape}")
+    else:
+        missing = [n for n in m.states if n not in samples]
+        if missing:
+            raise ValueError(f"samples: no values for state(s) {missing} of {m.name!r}")
+        X = np.column_stack([np.asarray(samples[n], dtype=float).ravel() for n in m.states])
+    n = len(X)
+    p = np.tile(m.param_vector(params)[:, None], n)
+    return np.asarray(lyap.xidot.map(n)(X.T, np.tile(m.u0[:, None], n), p)).ravel()
 
 
 # -- Proposition 2: deviation of the robot's path from the planner's path -------------------------

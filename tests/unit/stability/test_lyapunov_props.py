@@ -74,8 +74,7 @@ def test_prop5_decreasing_over_sampled_states_when_KD1_above_K1(eta_mode):
         m = closed_loop("ddr_dynamic", "sync_dynamic_ddr", field,
                         ctrl_params={"K1": K1, "KD1": KD1, "KD2": KD2, "eta_mode": eta_mode})
         lyap = ly.prop5(m, field, **DYN)
-        xd = np.asarray(lyap.xidot.map(len(states))(states.T, np.zeros((0, len(states))),
-                                                     np.tile(m.p0[:, None], len(states)))).ravel()
+        xd = ly.xidot_at(lyap, states)
         assert xd.max() <= 1e-12, f"K1={K1}, KD1={KD1}: dXi/dt = {xd.max()} > 0"
 
 
@@ -88,8 +87,7 @@ def test_prop5_condition_is_sharp_for_omni_but_not_for_directional_damping():
     for eta_mode, KD1 in [(0.0, 0.75), (1.0, 0.75), (1.0, 0.45)]:
         m = closed_loop("ddr_dynamic", "sync_dynamic_ddr", field, ctrl_params={"K1": 1.0, "KD1": KD1, "eta_mode": eta_mode})
         lyap = ly.prop5(m, field, **DYN)
-        xd = np.asarray(lyap.xidot.map(len(states))(states.T, np.zeros((0, len(states))),
-                                                     np.tile(m.p0[:, None], len(states)))).ravel()
+        xd = ly.xidot_at(lyap, states)
         worst[(eta_mode, KD1)] = xd.max()
     assert worst[(0.0, 0.75)] > 0.1    # omni, KD1 < K1: rises where cos(dth) < -KD1/K1 (robot facing away)
     assert worst[(1.0, 0.75)] <= 1e-12  # directional, K1/2 < KD1 < K1: still decreasing
