@@ -1,0 +1,234 @@
+"""The Jacobi master for a System of native blocks and FMI 2 co-simulation FMUs, stepped in C.
+
+The native blocks become one CasADi communication-step function (:func:`cosim.fused.cosim_step`
+of the native sub-system, whose inputs are the FMU outputs); it is code-generated together
+with a small C loop that calls each FMU's fmi2GetReal / fmi2SetReal / fmi2DoStep through the
+function pointers fmpy loaded. Per step, as :meth:`cosim.system.System.step` does in Python:
+FMU outputs at t -> native outputs at t -> FMU inputs, doStep(t, h), native step with inputs held.
+
+    result = run_fmu_loop(loop, Settings(stop_time=100.0, step=1e-3))   # same Result as simulate()
+
+Applies when every non-native block is an FMI 2 CS :class:`FMUBlock` with Real ports only and
+no direct feedthrough, no native block draws samples, and the system has no external inputs
+(:func:`fmu_loop_unsupported` says why not otherwise).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import tempfile
+from ctypes import POINTER, c_double, c_int, c_uint, c_void_p
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+
+from cosim.blocks.base import LogMessage, PortType, RunInfo
+from cosim.blocks.fmu_api import FMUError
+from cosim.blocks.fmu_block import FMUBlock
+from cosim.results import Result
+
+_DRIVER = r"""
+#include <math.h>
+#include <stddef.h>
+typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
+typedef int (*set_real_t)(void *, const unsigned *, size_t, const double *);
+typedef int (*do_step_t)(void *, double, double, int);
+
+/* Jacobi loop over n steps; returns the number of rows written (n + 1 when done). On an FMI
+ * error, *fail_fmu / *fail_fn (0 get, 1 set, 2 doStep) / *fail_status name it; a non-finite
+ * value stops after its row is written. */
+int fmu_loop(int n, double t0, double h, int nf, void **comp, void **get, void **set, void **step,
+             const int *n_out, const unsigned *out_vr, const int *n_in, const unsigned *in_vr,
+             const int *in_src, int nu, const int *u_src, int nc, double *carry, const double *p,
+             double *rows, int *fail_fmu, int *fail_fn, int *fail_status) {
+    casadi_int sz_arg, sz_res, sz_iw, sz_w;
+    STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
+    casadi_real *res[sz_res > 2 ? sz_res : 2];
+    casadi_int iw[sz_iw + 1];
+    casadi_real w[sz_w + 1];
+    int nyf = 0, nin = 0;
+    for (int f = 0; f < nf; f++) { nyf += n_out[f]; nin += n_in[f]; }
+    int nrow = nyf + NROW;
+    double u[nu + 1], t, carry_next[nc + 1], in_val[nin + 1];
+    int mem = STEP_checkout();
+    for (int k = 0; k <= n; k++) {
+        double *row = rows + (size_t)k * nrow;
+        t = t0 + k * h;
+        const unsigned *vr = out_vr;
+        double *yf = row;
+        for (int f = 0; f < nf; f++) {
+            int s = ((get_real_t)get[f])(comp[f], vr, n_out[f], yf);
+            if (s > 1) { *fail_fmu = f; *fail_fn = 0; *fail_status = s; STEP_release(mem); return k; }
+            vr += n_out[f];
+            yf += n_out[f];
+        }
+        for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
+        arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
+        res[0] = carry_next; res[1] = row + nyf;
+        STEP(arg, res, iw, w, mem);
+        for (int j = 0; j < nrow; j++)
+            if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
+        if (k == n) break;
+        for (int j = 0; j < nin; j++) in_val[j] = row[in_src[j]];
+        vr = in_vr;
+        const double *iv = in_val;
+        for (int f = 0; f < nf; f++) {
+            int s = n_in[f] ? ((set_real_t)set[f])(comp[f], vr, n_in[f], iv) : 0;
+            if (s > 1) { *fail_fmu = f; *fail_fn = 1; *fail_status = s; STEP_release(mem); return k + 1; }
+            s = ((do_step_t)step[f])(comp[f], t, h, 1);
+            if (s > 1) { *fail_fmu = f; *fail_fn = 2; *fail_status = s; STEP_release(mem); return k + 1; }
+            vr += n_in[f];
+            iv += n_in[f];
+        }
+        for (int j = 0; j < nc; j++) carry[j] = carry_next[j];
+    }
+    STEP_release(mem);
+    return n + 1;
+}
+"""
+
+
+def fmu_loop_unsupported(system: Any) -> str | None:
+    """Why :func:`run_fmu_loop` cannot run ``system`` (None when it can)."""
+    if system.inputs:
+        return "the system has external inputs"
+    fmus = [b for b in system.blocks.values() if not b.is_native]
+    if not fmus:
+        return "the system has no FMU block (use the compiled native path)"
+    for b in fmus:
+        if not isinstance(b, FMUBlock) or b.fmi_kind != "cs" or not b.archive.model_description.fmiVersion.startswith("2"):
+            return f"block {b.name!r} is not an FMI 2 co-simulation FMU block"
+        if any(b.feedthrough.values()):
+            return f"FMU block {b.name!r} has direct feedthrough"
+        if any(p.type is not PortType.REAL for p in (*b.inputs.values(), *b.outputs.values())):
+            return f"FMU block {b.name!r} has non-Real ports"
+    return None
+
+
+def _library(code: str) -> ctypes.CDLL:
+    root = os.environ.get("COSIM_CACHE") or os.path.join(os.environ.get("XDG_CACHE_HOME") or
+                                                          os.path.join(Path.home(), ".cache"), "hpf-cosim")
+    lib = Path(root) / "fmu_loop" / f"fmu_loop_{hashlib.sha256(code.encode()).hexdigest()[:16]}.so"
+    if not lib.exists():
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            src, out = Path(tmp) / "fmu_loop.c", Path(tmp) / lib.name
+            src.write_text(code)
+            cmd = ["cc", "-O2", "-fPIC", "-shared", str(src), "-o", str(out), "-lm"]
+            done = subprocess.run(cmd, capture_output=True, text=True)
+            if done.returncode:
+                raise RuntimeError(f"compiling the FMU loop failed ({' '.join(cmd)}):\n{done.stderr[-2000:]}")
+            os.replace(out, lib)
+    return ctypes.CDLL(str(lib))
+
+
+def _ints(values: list[int], ctype: Any = c_int) -> Any:
+    return (ctype * max(len(values), 1))(*values)
+
+
+def run_fmu_loop(system: Any, settings: Any) -> Result:
+    """Run ``system`` (Jacobi, fixed step) with the loop in C; see the module docstring."""
+    from cosim.fused import cosim_step
+    from cosim.system import System
+
+    why = fmu_loop_unsupported(system)
+    if why:
+        raise ValueError(f"system {system.name!r} cannot run in the compiled FMU loop: {why}")
+    if settings.algorithm != "jacobi":
+        raise ValueError(f"the compiled FMU loop runs the Jacobi algorithm, not {settings.algorithm!r}")
+    fmus = [b for b in system.blocks.values() if not b.is_native]
+    native = [b for b in system.blocks.values() if b.is_native]
+    fed = [f"{d[0]}.{d[1]}" for d, s in system.sources.items()
+           if system.blocks[d[0]].is_native and not system.blocks[s[0]].is_native]
+    inner = [(f"{s[0]}.{s[1]}", f"{d[0]}.{d[1]}") for d, s in system.sources.items()
+             if system.blocks[d[0]].is_native and system.blocks[s[0]].is_native]
+    sub = System(f"{system.name}_native", native, inner, inputs=fed)
+    step = cosim_step(sub, settings.step, "jacobi")
+    if step.sym.nw:
+        raise ValueError(f"system {system.name!r}: the compiled FMU loop does not pre-draw noise samples")
+    fun = step.function
+    cg = ca.CodeGenerator("fmu_loop_step.c", {"with_header": False})
+    cg.add(fun)
+    with tempfile.TemporaryDirectory() as tmp:
+        code = Path(cg.generate(tmp + os.sep)).read_text()
+    nrow = fun.size1_out(1)
+    code += _DRIVER.replace("STEP", fun.name()).replace("NROW", str(nrow))
+    driver = _library(code).fmu_loop
+    driver.restype = c_int
+
+    # row layout: [FMU outputs (block order), native outputs, native states]
+    fmu_cols = [f"{b.name}.{o}" for b in fmus for o in b.outputs]
+    native_cols = list(sub.outputs) + list(step.sym.states)
+    cols = fmu_cols + native_cols
+    index = {c: i for i, c in enumerate(cols)}
+    in_src = [index[".".join(system.sources[(b.name, i)])] for b in fmus for i in b.inputs
+              if (b.name, i) in system.sources]
+    in_names = [[i for i in b.inputs if (b.name, i) in system.sources] for b in fmus]
+    u_src = [index[".".join(system.sources[tuple(e.split(".", 1))])] for e in sub.inputs]
+
+    messages: list[LogMessage] = []
+    info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
+                   tolerance=settings.rtol, log=messages.append)
+    runs = [b.initialize(info) for b in fmus]
+    try:
+        n = settings.steps
+        rows = np.empty((n + 1, len(cols)))
+        carry = np.concatenate([step.sym.x0, step.sym.d0]).astype(float)
+        fail = [c_int(-1), c_int(-1), c_int(0)]
+        dbl = POINTER(c_double)
+        ptrs = [[ctypes.cast(getattr(r.instance.fmu.dll, f), c_void_p).value for r in runs]
+                for f in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")]
+        done = driver(
+            c_int(n), c_double(settings.start_time), c_double(settings.step), c_int(len(fmus)),
+            (c_void_p * len(runs))(*[r.instance.c for r in runs]), *[(c_void_p * len(runs))(*p) for p in ptrs],
+            _ints([len(b.outputs) for b in fmus]),
+            _ints([b.variables[o].valueReference for b in fmus for o in b.outputs], c_uint),
+            _ints([len(names) for names in in_names]),
+            _ints([b.variables[i].valueReference for b, names in zip(fmus, in_names) for i in names], c_uint),
+            _ints(in_src), c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
+            carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
+            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail])
+        if fail[0].value >= 0:
+            inst = runs[fail[0].value].instance
+            fn = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")[fail[1].value]
+            t_fail = settings.start_time + (done - (0 if fn == "fmi2GetReal" else 1)) * settings.step
+            raise FMUError(inst.block, fn, fail[2].value, t_fail, inst.last_error)
+    finally:
+        for b, r in zip(fmus, runs):
+            b.terminate(r)
+    return _result(system, cols, rows[:done], settings, messages)
+
+
+def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messages: list[LogMessage]) -> Result:
+    """The Result in the master's column order, cut before the first non-finite or out-of-bound value."""
+    order = list(system.outputs) + [c for c in cols if c not in system.outputs]
+    frame = pd.DataFrame(rows, columns=cols)[order]
+    times = settings.start_time + np.arange(len(frame)) * settings.step
+    lower = np.array([(system.bounds.get(c, (None, None))[0] if settings.check_bounds else None) for c in order],
+                     dtype=float)
+    upper = np.array([(system.bounds.get(c, (None, None))[1] if settings.check_bounds else None) for c in order],
+                     dtype=float)
+    values = frame.to_numpy()
+    bad = ~np.isfinite(values) | (values < np.nan_to_num(lower, nan=-np.inf)) | (values > np.nan_to_num(upper, nan=np.inf))
+    stopped = None
+    if bad.any():
+        k = int(np.flatnonzero(bad.any(axis=1))[0])
+        j = int(np.flatnonzero(bad[k])[0])
+        block, var = order[j].rsplit(".", 1)
+        value = values[k, j]
+        why = "is not finite" if not np.isfinite(value) else "left its declared bounds"
+        stopped = f"block {block!r}, variable {var!r} = {value!r} {why} at t={times[k]:.10g}"
+        messages.append(LogMessage(float(times[k]), block, "error", stopped))
+        frame, times = frame.iloc[:k], times[:k]
+    frame.insert(0, "time", times)
+    return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)})
+
+
+__all__ = ["fmu_loop_unsupported", "run_fmu_loop"]

@@ -1,0 +1,83 @@
+"""The compiled Jacobi loop for native blocks plus FMI 2 CS FMUs gives the Python master's Result."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cosim.blocks.field_block import FieldBlock
+from cosim.blocks.fmu_block import FMUBlock, FMUError
+from cosim.blocks.fmu_loop import fmu_loop_unsupported, run_fmu_loop
+from cosim.blocks.model_block import ModelBlock
+from cosim.blocks.signals import Constant, Gain
+from cosim.simulate import Settings, simulate
+from cosim.system import System
+
+from test_import_system import START, loop
+
+
+def robot(fmus, **params) -> FMUBlock:
+    return FMUBlock("robot", fmus["ddr"], params={"r": 1.0, "W": 1.0, **params}, start=START)
+
+
+def test_loop_result_equals_python_master(fmus):
+    system = loop(robot(fmus, nsub=3))
+    settings = Settings(stop_time=2.0, step=0.01)
+    assert fmu_loop_unsupported(system) is None
+    ours = run_fmu_loop(system, settings)
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    assert list(ours.frame.columns) == list(ref.frame.columns) and len(ours.frame) == 201
+    np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
+    assert ours.completed and ours.statistics == {"steps": 200}
+
+
+def test_two_fmus_and_fmu_to_fmu_connections(fmus):
+    a, b = robot(fmus), FMUBlock("twin", fmus["ddr"], params={"r": 0.5, "W": 1.0})
+    ctrl = ModelBlock("ctrl", "sync_kinematic_ddr")
+    field = FieldBlock("field", ca.Function("f", [x := ca.SX.sym("x"), y := ca.SX.sym("y")], [x, 1 + 0 * x, -y]))
+    conns = [("robot.x", "field.x"), ("robot.y", "field.y"), ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"),
+             ("robot.theta", "ctrl.theta"), ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
+             ("ctrl.omega_R", "robot.omega_R"), ("ctrl.omega_L", "robot.omega_L"),
+             ("robot.theta", "twin.omega_R")]  # an FMU input from another FMU
+    system = System("pair", [a, field, ctrl, b], conns)
+    settings = Settings(stop_time=1.0, step=0.01)
+    ours = run_fmu_loop(system, settings)
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
+    assert ours["twin.theta"].iloc[-1] != 0.0
+
+
+def test_fmu_error_names_block_function_and_time(fmus):
+    system = System("s", [robot(fmus), Constant("w", {"omega_R": 3e13, "omega_L": 3e13})],
+                    [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
+    with pytest.raises(FMUError, match=r"FMU block 'robot': fmi2DoStep returned Error at t=0.03: state 1 left"):
+        run_fmu_loop(system, Settings(stop_time=1.0, step=0.01))
+
+
+def test_non_finite_value_stops_like_the_python_master(fmus):
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    field = FieldBlock("field", ca.Function("f", [x, y], [x, ca.sqrt(0.3 - x), -y]))  # NaN once x > 0.3
+    ctrl = ModelBlock("ctrl", "sync_kinematic_ddr")
+    system = System("s", [robot(fmus), field, ctrl], loop(robot(fmus)).connections)
+    settings = Settings(stop_time=5.0, step=0.01)
+    ours = run_fmu_loop(system, settings)
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    assert ours.stopped == ref.stopped and "variable 'gx'" in ours.stopped
+    assert len(ours.frame) == len(ref.frame) < 501
+    np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("make, reason", [
+    (lambda f: System("s", [FMUBlock("ball", f["bouncing_ball"]), Gain("g", 1.0)], [("ball.h", "g.u")]),
+     "'ball' is not an FMI 2 co-simulation FMU block"),
+    (lambda f: System("s", [FMUBlock("ft", f["feedthrough"])], inputs=["ft.u1"]), "external inputs"),
+    (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0)], [("ft.y", "g.u")]),
+     "'ft' has direct feedthrough"),
+    (lambda f: System("s", [FMUBlock("dq", f["dahlquist"])]), "'dq' has non-Real ports"),
+])
+def test_unsupported_systems_say_why(fmus, make, reason):
+    system = make(fmus)
+    assert reason in fmu_loop_unsupported(system)
+    with pytest.raises(ValueError, match="cannot run in the compiled FMU loop"):
+        run_fmu_loop(system, Settings(stop_time=1.0, step=0.1))
