@@ -1,0 +1,38 @@
+"""``cosim export NAME --fmi 3 --kind me | --fmi 2 --kind cs [--out PATH]``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cosim.export.description import ExportError
+from cosim.export.fmi2_cs import export_fmi2_cs
+from cosim.export.fmi3_me import export_fmi3_me
+from cosim.export.targets import resolve
+
+FLAVOURS = {("3", "me"): export_fmi3_me, ("2", "cs"): export_fmi2_cs}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", help="a registered model (see 'cosim models'), a field .yaml or a study .yaml")
+    parser.add_argument("--fmi", choices=["2", "3"], default="2", help="FMI version (default 2)")
+    parser.add_argument("--kind", choices=["cs", "me"], default=None,
+                        help="co-simulation (FMI 2) or model exchange (FMI 3); default follows --fmi")
+    parser.add_argument("--out", type=Path, default=None, help="output .fmu (default ./<name>.fmu)")
+
+
+def run(args: argparse.Namespace) -> int:
+    kind = args.kind or {"2": "cs", "3": "me"}[args.fmi]
+    exporter = FLAVOURS.get((args.fmi, kind))
+    if exporter is None:
+        print(f"cosim export: FMI {args.fmi} {kind.upper()} is not offered; use --fmi 3 --kind me or --fmi 2 --kind cs")
+        return 2
+    try:
+        target = resolve(args.name)
+        out = args.out or Path(f"{target.model.name}.fmu")
+        path = exporter(target.model, out, target.experiment)
+    except (ExportError, ValueError) as exc:
+        print(f"cosim export: {exc}")
+        return 2
+    print(f"wrote {path} (FMI {args.fmi} {kind.upper()}, {target.kind} {target.source})")
+    return 0

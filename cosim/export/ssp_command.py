@@ -1,0 +1,31 @@
+"""``cosim export-ssp STUDY.yaml [--out PATH]``: the study's composition as an SSP archive."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cosim.export.description import ExportError
+from cosim.export.ssp import export_ssp
+from cosim.export.targets import is_study, study_system
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("study", type=Path, help="a study .yaml file")
+    parser.add_argument("--out", type=Path, default=None, help="output .ssp (default ./<study>.ssp)")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        if not args.study.is_file():
+            raise ExportError(f"{args.study}: no such file")
+        if not is_study(args.study):
+            raise ExportError(f"{args.study}: not a study (a study file has 'blocks')")
+        system, experiment = study_system(args.study)
+        path = export_ssp(system, args.out or Path(f"{args.study.stem}.ssp"), experiment)
+    except (ExportError, ValueError) as exc:
+        print(f"cosim export-ssp: {exc}")
+        return 2
+    print(f"wrote {path} ({len(system.blocks)} FMI 2 CS FMUs: {', '.join(system.blocks)}; "
+          f"stop time {experiment.stop_time:g}, step {experiment.step_size:g})")
+    return 0

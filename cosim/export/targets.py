@@ -1,0 +1,81 @@
+"""What ``cosim export`` can export, by name: a registered model, a field file or a study's closed loop.
+
+    target = resolve("ddr_kinematic")                 # registered model
+    target = resolve("studies/paper/centerline.yaml") # a field file -> the field block
+    target = resolve("studies/paper/7_2_guidance.yaml")  # a study -> its whole closed loop
+    export_fmi2_cs(target.model, "out.fmu", target.experiment)
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cosim.export.description import Experiment, ExportError, identifier
+from cosim.export.field import field_model
+from cosim.model import Model
+
+
+@dataclass(frozen=True)
+class Target:
+    """A model ready for export, with its default experiment and what it came from."""
+
+    model: Model
+    experiment: Experiment
+    kind: str  # "model", "field" or "study"
+    source: str
+
+
+def resolve(name: str) -> Target:
+    """The export target named ``name`` (see the module docstring); a clear error otherwise."""
+    import cosim.models
+
+    if name in cosim.models.names():
+        return Target(cosim.models.get(name), Experiment(), "model", name)
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml"):
+        if not path.is_file():
+            raise ExportError(f"{name}: no such file")
+        if is_study(path):
+            system, experiment = study_system(path)
+            from cosim.fused import flatten
+
+            return Target(flatten(system, identifier(path.stem)), experiment, "study", name)
+        return Target(field_file_model(path), Experiment(), "field", name)
+    close = difflib.get_close_matches(name, cosim.models.names(), n=3)
+    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    raise ExportError(f"{name!r} is neither a registered model (cosim models lists them) nor a .yaml field or "
+                      f"study file{hint}")
+
+
+def is_study(path: Path) -> bool:
+    """A study file has ``blocks``; a field file has ``type`` or ``workspace`` (or a ``field`` section only)."""
+    try:
+        data: Any = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ExportError(f"{path}: not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ExportError(f"{path}: expected a mapping (a field or a study), got {type(data).__name__}")
+    return "blocks" in data
+
+
+def field_file_model(path: Path) -> Model:
+    """The field block of a field file as a Model named after the file."""
+    from cosim.fields import load_field
+
+    return field_model(load_field(path), identifier(path.stem))
+
+
+def study_system(path: Path) -> tuple[Any, Experiment]:
+    """The System of a study file's base variant and its stop time / communication step."""
+    from cosim.study.build import build_fields, build_system
+    from cosim.study.schema import load_study
+
+    loaded = load_study(path)
+    built = build_system(loaded, "base", build_fields(loaded))
+    sim = loaded.config.simulation
+    return built.system, Experiment(0.0, float(sim.stop_time), float(sim.step))

@@ -1,0 +1,58 @@
+"""Study 7.2's closed loop exported as one FMU reproduces the study's native run, and our own
+master runs every exported FMU like the native model block."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+import cosim.models
+from cosim.blocks.fmu_block import FMUBlock
+from cosim.blocks.model_block import ModelBlock
+from cosim.export.fmi2_cs import export_fmi2_cs
+from cosim.export.fmi3_me import export_fmi3_me
+from cosim.export.targets import resolve, study_system
+from cosim.simulate import Settings, simulate
+from cosim.system import System
+
+STUDY = Path(__file__).resolve().parents[2] / "studies" / "paper" / "7_2_guidance_tracking.yaml"
+STOP = 12.0  # the study's quick stop time
+
+
+def test_study_loop_fmu_reproduces_the_native_study_run(tmp_path):
+    target = resolve(str(STUDY))
+    step = target.experiment.step_size
+    path = export_fmi2_cs(target.model, tmp_path / "loop.fmu", target.experiment)
+    assert validate_fmu(str(path)) == []
+    system, _ = study_system(STUDY)
+    native = simulate(system, Settings(stop_time=STOP, step=step, fused=True))
+    columns = [c for c in native.frame.columns if c != "time" and c in target.model.outputs]
+    assert {"robot.x", "robot.y", "controller.phi", "guidance.gy"} <= set(columns)
+    result = fmpy.simulate_fmu(str(path), step_size=step, output_interval=step, stop_time=STOP, output=columns)
+    n = min(len(result), len(native.frame))
+    assert n >= int(STOP / step)
+    got = np.column_stack([result[c][:n] for c in columns])
+    want = native.frame[columns].to_numpy()[:n]
+    assert np.max(np.abs(got - want)) < 1e-6 * np.max(np.abs(want))
+    after = result["time"][:n] >= 10.0
+    assert np.max(np.abs(result["robot.y"][:n][after])) < 0.01  # the study's first check, on the FMU run
+
+
+@pytest.mark.parametrize("flavour", ["fmi2_cs", "fmi3_me"])
+@pytest.mark.parametrize("name", ["ddr_kinematic", "ddr_dynamic", "sync_kinematic_ddr"])
+def test_our_master_runs_the_exported_fmu_like_the_model_block(tmp_path, flavour, name):
+    model = cosim.models.get(name)
+    export = {"fmi2_cs": export_fmi2_cs, "fmi3_me": export_fmi3_me}[flavour]
+    path = export(model, tmp_path / f"{name}.fmu")
+    u = {n: float(v) for n, v in zip(model.inputs, np.linspace(0.3, 0.7, len(model.inputs)))}
+    runs = {}
+    for label, block in (("native", ModelBlock("m", model, inputs=u)), ("fmu", FMUBlock("m", path, inputs=u))):
+        runs[label] = simulate(System(label, [block], []), Settings(stop_time=1.0, step=0.01)).frame
+    columns = [f"m.{o}" for o in model.outputs]
+    got, want = runs["fmu"][columns].to_numpy(), runs["native"][columns].to_numpy()
+    assert got.shape == want.shape
+    assert np.max(np.abs(got - want)) < 1e-6 * max(1.0, np.max(np.abs(want)))

@@ -1,0 +1,57 @@
+"""``cosim build-fmus`` and ``cosim export``: everything builds, validates, and rebuilds identically."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from fmpy.validation import validate_fmu
+
+import cosim.models
+from cosim.cli import main
+from cosim.export.build_command import build_all, digest
+
+
+@pytest.fixture(scope="module")
+def build(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmus")
+    (out / "fmi2_cs").mkdir()
+    (out / "fmi2_cs" / "stale.fmu").write_bytes(b"old")
+    lines: list[str] = []
+    manifest, failures = build_all(out, tmp_path_factory.mktemp("no_studies"), lines.append)
+    return out, manifest, failures, lines
+
+
+def test_every_model_and_the_centerline_field_in_both_flavours(build):
+    out, manifest, failures, lines = build
+    assert failures == []
+    expected = {f"{flavour}/{name}.fmu" for name in [*cosim.models.names(), "centerline_field"]
+                for flavour in ("fmi3_me", "fmi2_cs")}
+    assert set(manifest) == expected
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.fmu")) == sorted(expected)
+    assert f"removed stale {out / 'fmi2_cs' / 'stale.fmu'}" in lines
+    assert json.loads((out / "manifest.json").read_text()) == manifest
+
+
+def test_every_built_fmu_validates(build):
+    out, manifest, _, _ = build
+    for rel in manifest:
+        assert validate_fmu(str(out / rel)) == [], rel
+
+
+def test_rebuilds_are_identical(build, built):
+    out, manifest, _, _ = build
+    for name in ("ddr_dynamic", "sync_kinematic_fsr"):
+        for flavour in ("fmi3_me", "fmi2_cs"):
+            assert digest(built(name, flavour)) == {k: v for k, v in manifest[f"{flavour}/{name}.fmu"].items()
+                                                    if k != "from"}
+
+
+def test_export_command_writes_and_reports(tmp_path, capsys):
+    assert main(["export", "fsr_kinematic", "--fmi", "3", "--kind", "me", "--out", str(tmp_path / "f.fmu")]) == 0
+    assert validate_fmu(str(tmp_path / "f.fmu")) == []
+    assert "FMI 3 ME" in capsys.readouterr().out
+    assert main(["export", "fsr_kinematc", "--out", str(tmp_path / "g.fmu")]) == 2
+    assert "did you mean 'fsr_kinematic'" in capsys.readouterr().out
+    assert main(["export", "fsr_kinematic", "--fmi", "2", "--kind", "me"]) == 2
+    assert not (tmp_path / "g.fmu").exists()
