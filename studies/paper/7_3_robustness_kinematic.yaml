@@ -1,0 +1,74 @@
+name: "7.3 robustness, kinematic FSR: noise, saturation, parameter errors"
+description: >
+  Paper 7.3, the setting of 7.2 (centerline field V = -x + y^2/2, K1 = 1, K2 = 4, start
+  (0, -1), theta = pi/2). Base run: uniform noise in (-0.2, 0.2) is added to both control
+  signals (omega_h, phi), then both are saturated to (-0.5, 0.5) before the robot. The
+  paper gives no noise rate: a new sample every 0.01 s (the communication step), seed 3.
+  The saturation caps omega_h at 0.5 (the unsaturated command is about 1), so the robot
+  moves along the centerline at the constant speed r * 0.5 = 0.5 instead of 1.
+  Variant parameter_error: no noise or saturation; the plant has L = 1, r = 1 and the
+  controller assumes L = 0.5, r = 1.5 (a parameter_error signal on the controller).
+  Claims: the robot still moves along the centerline at a constant speed.
+
+field:
+  type: centerline
+  speed: 1.0
+  gain: 1.0
+
+blocks:
+  robot:
+    model: fsr_kinematic
+    parameters: {r: 1.0, L: 1.0}
+    start: {x: 0.0, y: -1.0, theta: 1.5707963267948966}
+  controller:
+    model: sync_kinematic_fsr
+    parameters: {K1: 1.0, K2: 4.0, r: 1.0, L: 1.0}
+  guidance:
+    field: field
+
+connections:
+  - robot.x -> guidance.x
+  - robot.y -> guidance.y
+  - robot.x -> controller.x
+  - robot.y -> controller.y
+  - robot.theta -> controller.theta
+  - guidance.gx -> controller.gx
+  - guidance.gy -> controller.gy
+  - controller.omega_h -> robot.omega_h
+  - controller.phi -> robot.phi
+
+signals:
+  noise: {type: uniform_noise, low: -0.2, high: 0.2, seed: 3, at: [robot.omega_h, robot.phi]}
+  saturation: {type: saturation, lower: -0.5, upper: 0.5, at: [robot.omega_h, robot.phi]}
+
+simulation:
+  stop_time: 30.0
+  step: 0.01
+  fused: true
+  quick: {stop_time: 20.0}
+
+variants:
+  parameter_error:
+    description: "controller assumes L = 0.5, r = 1.5; plant L = 1, r = 1"
+    signals:
+      noise: null
+      saturation: null
+      controller_error: {type: parameter_error, block: controller, parameters: {L: 0.5, r: 1.5}}
+
+checks:
+  - name: noise+saturation stays on the centerline
+    claim: "despite noise and saturation the robot moves along the centerline"
+    measure: {type: band, signal: robot.y, after: 15.0}
+    max: 0.05
+  - name: noise+saturation constant x speed
+    claim: "it moves at a constant velocity (the saturated speed 0.5)"
+    measure: {type: band, signal: "robot.v * cos(robot.theta)", center: 0.5, after: 15.0}
+    max: 0.01
+  - name: parameter error stays on the centerline
+    claim: "with parameter errors the robot still actualizes the guidance signal"
+    measure: {type: band, signal: robot.y, after: 15.0, variant: parameter_error}
+    max: 0.01
+  - name: parameter error y speed vanishes
+    claim: "steady motion along x (zero y-velocity)"
+    measure: {type: band, signal: "robot.v * sin(robot.theta)", after: 15.0, variant: parameter_error}
+    max: 0.01

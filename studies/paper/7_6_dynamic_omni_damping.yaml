@@ -1,0 +1,59 @@
+name: "7.6 dynamic DDR, omni-directional damping"
+description: >
+  Paper 7.6: 7.5 repeated with the dynamic controller of eq 22: K1 = 1, K2 = 4,
+  eta1 = eta2 = 1 (omni-directional damping, eq 21 first choice), KD1 = KD2 = 2; DDR
+  W = r = 1. Centerline field V = -x + y^2/2, start (0, -1), theta = pi/2. The paper
+  gives no M and I: M = 1 kg, I = M W^4 / (8 r^2) = 0.125 kg m^2 (eq 12's factor).
+  Claim: the damping stabilizes the system, a well-behaved convergence to the centerline.
+
+field:
+  type: centerline
+  speed: 1.0
+  gain: 1.0
+
+blocks:
+  robot:
+    model: ddr_dynamic
+    parameters: {M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+    start: {x: 0.0, y: -1.0, theta: 1.5707963267948966, v: 0.0, omega: 0.0}
+  controller:
+    model: sync_dynamic_ddr
+    parameters: {K1: 1.0, K2: 4.0, KD1: 2.0, KD2: 2.0, eta_mode: 0, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+  guidance:
+    field: field
+
+connections:
+  - robot.x -> guidance.x
+  - robot.y -> guidance.y
+  - robot.x -> controller.x
+  - robot.y -> controller.y
+  - robot.theta -> controller.theta
+  - robot.v -> controller.v
+  - robot.omega -> controller.omega
+  - guidance.gx -> controller.gx
+  - guidance.gy -> controller.gy
+  - controller.T_R -> robot.T_R
+  - controller.T_L -> robot.T_L
+
+simulation:
+  stop_time: 40.0
+  step: 0.01
+  fused: true
+  quick: {stop_time: 30.0}
+
+metrics:
+  y_settling: {type: settling_time, signal: robot.y, target: 0.0, tolerance: 0.02}
+
+checks:
+  - name: converges to the centerline
+    claim: "damping stabilizes the system and produces a well-behaved response (figures 38-39)"
+    measure: {type: band, signal: robot.y, after: 25.0}
+    max: 0.01
+  - name: speed converges to the field's
+    claim: "the robot's velocity synchronizes with the reference velocity (1 along x)"
+    measure: {type: band, signal: "robot.v * cos(robot.theta)", center: 1.0, after: 25.0}
+    max: 0.02
+  - name: y settles
+    claim: "a convergent (settling) response"
+    measure: {type: settling_time, signal: robot.y, target: 0.0, tolerance: 0.02}
+    max: 25.0
