@@ -16,6 +16,7 @@ import hashlib
 import os
 import subprocess
 import tempfile
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -303,7 +304,8 @@ def compile_function(fun: ca.Function, compiler: str = "cc") -> ca.Function:
 
 
 class Runner:
-    """Runs a StepFunction over many steps by ``mapaccum`` chunks of ``chunk`` steps."""
+    """Runs a StepFunction over many steps by ``mapaccum`` chunks of ``chunk`` steps, through
+    CasADi's zero-copy buffer interface (numpy arrays in and out, no per-step Python)."""
 
     def __init__(self, step: StepFunction, chunk: int = 5000, compile: bool = False) -> None:
         self.step, self.chunk = step, int(chunk)
@@ -314,24 +316,46 @@ class Runner:
             on_chunk: Callable[[np.ndarray, np.ndarray], bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Rows (n, nrow) at t0 + k h for k < n and the final carry; ``w`` has n + 1 rows of samples.
         ``on_chunk(times, rows)`` may return False to stop early (divergence)."""
-        h, m = self.step.h, self.chunk
-        rows, carry, k = [], np.asarray(carry0, dtype=float), 0
+        h, m, f = self.step.h, self.chunk, self.step.function
+        buf, trigger = self.function.buffer()
         nw = w.shape[1]
+        uu = np.ascontiguousarray(np.tile(np.asarray(u, dtype=float), (m, 1)))
+        pp = np.ascontiguousarray(np.tile(np.asarray(p, dtype=float), (m, 1)))
+        carry = np.ascontiguousarray(carry0, dtype=float)
+        cs = np.zeros((m, f.size1_out(0)))
+        rows = np.zeros((n, f.size1_out(1)))
+        out = np.zeros((m, f.size1_out(1)))
+        k = 0
         while k < n:
             idx = np.minimum(np.arange(k, k + m), n)
-            times = t0 + idx * h
-            wk = w[np.minimum(idx, len(w) - 1)].T if nw else np.zeros((0, m))
-            wn = w[np.minimum(idx + 1, len(w) - 1)].T if nw else np.zeros((0, m))
-            cs, rs = self.function(carry, times[None, :], u, wk, wn, p)
-            rs = np.asarray(rs)
-            cs = np.asarray(cs)
+            times = np.ascontiguousarray(t0 + idx * h)
+            wk = np.ascontiguousarray(w[np.minimum(idx, len(w) - 1)]) if nw else np.zeros((m, 0))
+            wn = np.ascontiguousarray(w[np.minimum(idx + 1, len(w) - 1)]) if nw else np.zeros((m, 0))
+            for i, arg in enumerate((carry, times, uu, wk, wn, pp)):
+                buf.set_arg(i, memoryview(arg))
+            buf.set_res(0, memoryview(cs))
+            buf.set_res(1, memoryview(out))
+            trigger()
             take = min(m, n - k)
-            rows.append(rs[:, :take].T)
-            carry = cs[:, take - 1]
+            rows[k:k + take] = out[:take]
+            carry = np.ascontiguousarray(cs[take - 1])
+            if on_chunk is not None and not on_chunk(times[:take], rows[k:k + take]):
+                return rows[:k + take], carry
             k += take
-            if on_chunk is not None and not on_chunk(times[:take], rows[-1]):
-                break
-        return (np.vstack(rows) if rows else np.zeros((0, 0))), carry
+        return rows, carry
+
+
+_RUNNERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # system -> {key: Runner}
+
+
+def runner_for(system, kind: str, h: float, chunk: int, compile: bool, option: int | str) -> Runner:
+    """A cached Runner for ``system`` (systems are immutable, so built functions stay valid)."""
+    cache = _RUNNERS.setdefault(system, {})
+    key = (kind, h, chunk, compile, option)
+    if key not in cache:
+        step = fused_step(system, h, option) if kind == "fused" else cosim_step(system, h, option)
+        cache[key] = Runner(step, chunk, compile)
+    return cache[key]
 
 
 def flatten(system, name: str | None = None):

@@ -135,10 +135,13 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped)
 
 
-def _run_steps(system: System, settings: "Settings", step_function) -> Result:
+def _run_steps(system: System, settings: "Settings", kind: str, option: int | str) -> Result:
     """Run a compiled step function (fused or co-simulation step) over the whole horizon."""
-    from cosim.fused import Runner
+    from cosim.fused import runner_for
 
+    runner = runner_for(system, kind, settings.step, min(settings.chunk, settings.steps + 1), settings.compile_c,
+                        option)
+    step_function = runner.step
     messages: list[LogMessage] = []
     info = _run_info(settings, messages)
     ext = _external(system)
@@ -149,7 +152,6 @@ def _run_steps(system: System, settings: "Settings", step_function) -> Result:
     u = np.array([float(ext[k]) for k in system.inputs])
     w = sym.samples(t0, settings.step, n + 2)
     carry0 = np.concatenate([sym.x0, sym.d0])
-    runner = Runner(step_function, chunk=min(settings.chunk, n + 1), compile=settings.compile_c)
     found: list[tuple[int, str]] = []
     done = [0]
     with tqdm(total=n, disable=not settings.progress, unit="step", desc=system.name) as bar:
@@ -175,16 +177,12 @@ def _run_steps(system: System, settings: "Settings", step_function) -> Result:
 
 
 def _run_compiled(system: System, settings: "Settings") -> Result:
-    from cosim.fused import cosim_step
-
-    return _run_steps(system, settings, cosim_step(system, settings.step, settings.algorithm))
+    return _run_steps(system, settings, "cosim", settings.algorithm)
 
 
 def run_fused(system: System, settings: "Settings") -> Result:
     """The closed loop as one CasADi ODE, ``settings.substeps`` RK4 steps per step, via mapaccum."""
-    from cosim.fused import fused_step
-
-    return _run_steps(system, settings, fused_step(system, settings.step, settings.substeps))
+    return _run_steps(system, settings, "fused", settings.substeps)
 
 
 def run_variable(system: System, settings: "Settings") -> Result:

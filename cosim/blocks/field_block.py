@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from cosim.blocks.base import Block, Port, RunInfo, SymbolicBlock
+from cosim.blocks.fast_call import FastCall
 
 
 class FieldBlock(Block):
@@ -39,12 +40,13 @@ class FieldBlock(Block):
             q = ca.MX.sym("q", 2)
             out = fun(q[0], q[1])
         self._vector = ca.Function("field", [q], [ca.vertcat(*out)])
+        self._fast = FastCall(self._vector)
 
     def initialize(self, info: RunInfo) -> tuple:
         return ()
 
     def outputs_at(self, t: float, state: Any, inputs: Mapping[str, Any]) -> dict[str, float]:
-        out = np.asarray(self._vector([float(inputs["x"]), float(inputs["y"])])).ravel()
+        out = self._fast((float(inputs["x"]), float(inputs["y"])))[0]
         return {"V": float(out[0]), "gx": float(out[1]), "gy": float(out[2])}
 
     @property

@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from cosim.blocks.base import Block, Parameter, Port, RunInfo, SymbolicBlock
+from cosim.blocks.fast_call import FastCall
 from cosim.model import Model
 
 
@@ -86,7 +87,8 @@ class ModelBlock(Block):
         super().__init__(name, in_ports, out_ports, pars, feed)
         self.bounds.update({n: (var[n].min, var[n].max) for n in model.states
                             if var[n].min is not None or var[n].max is not None})
-        self._h = model.h
+        self._h = FastCall(model.h)
+        self._steps: dict[int, FastCall] = {}
 
     def substeps_for(self, h: float) -> int:
         """Internal RK4 steps used for a communication step ``h``."""
@@ -105,11 +107,14 @@ class ModelBlock(Block):
         return np.array([inputs[n] for n in self.model.inputs], dtype=float)
 
     def outputs_at(self, t: float, state: np.ndarray, inputs: Mapping[str, Any]) -> dict[str, float]:
-        y = np.asarray(self._h(state, self._u(inputs), self.p)).ravel()
+        y = self._h(state, self._u(inputs), self.p)[0]
         return dict(zip(self.model.outputs, y.tolist()))
 
     def advance(self, t: float, h: float, state: np.ndarray, inputs: Mapping[str, Any]) -> np.ndarray:
-        return np.asarray(self.step_function(h)(state, self._u(inputs), self.p, h)).ravel()
+        n = self.substeps_for(h)
+        if n not in self._steps:  # a per-instance memo of compiled step calls
+            self._steps[n] = FastCall(_rk4_cached(self.model, n))
+        return self._steps[n](state, self._u(inputs), self.p, h)[0]
 
     @property
     def provides_directional_derivatives(self) -> bool:

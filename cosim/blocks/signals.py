@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from cosim.blocks.base import Block, Parameter, Port, RunInfo, SymbolicBlock
+from cosim.blocks.fast_call import FastCall
 
 _NAMES = ["t", "x", "u", "p", "w", "d"]
 
@@ -57,7 +58,7 @@ class _Signal(Block):
 
     def _build(self) -> None:
         self._sym = self.to_casadi()
-        self._hnum = self._sym.h
+        self._hnum = FastCall(self._sym.h)
 
     def initialize(self, info: RunInfo) -> Any:
         return ()
@@ -70,7 +71,7 @@ class _Signal(Block):
 
     def outputs_at(self, t: float, state: Any, inputs: Mapping[str, Any]) -> dict[str, float]:
         u = [float(inputs[n]) for n in self.inputs]
-        y = np.asarray(self._hnum(t, [], u, self._sym.p0, self._w(t, state), self._d(state))).ravel()
+        y = self._hnum(t, (), u, self._sym.p0, self._w(t, state), self._d(state))[0]
         return dict(zip(self.outputs, y.tolist()))
 
 
