@@ -8,8 +8,9 @@ FMU outputs at t -> native outputs at t -> FMU inputs, doStep(t, h), native step
 
     result = run_fmu_loop(loop, Settings(stop_time=100.0, step=1e-3))   # same Result as simulate()
 
-Applies when every non-native block is an FMI 2 CS :class:`FMUBlock` with Real ports only and
-no direct feedthrough, no native block draws samples, and the system has no external inputs
+Applies when every non-native block is an FMI 2 CS :class:`FMUBlock` with Real ports only whose
+direct-feedthrough outputs (read after its inputs are set) feed no other block, no native block
+draws samples, and the system has no external inputs
 (:func:`fmu_loop_unsupported` says why not otherwise).
 """
 
@@ -40,53 +41,55 @@ typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
 typedef int (*set_real_t)(void *, const unsigned *, size_t, const double *);
 typedef int (*do_step_t)(void *, double, double, int);
 
-/* Jacobi loop over n steps; returns the number of rows written (n + 1 when done). On an FMI
- * error, *fail_fmu / *fail_fn (0 get, 1 set, 2 doStep) / *fail_status name it; a non-finite
- * value stops after its row is written. */
+#define FAIL(f_, fn_, s_, ret_) { *fail_fmu = f_; *fail_fn = fn_; *fail_status = s_; STEP_release(mem); return ret_; }
+
+/* Jacobi loop over n steps; returns the number of rows written (n + 1 when done). Per FMU f:
+ * n_pre[f] outputs without feedthrough (read first), n_in[f] inputs, n_post[f] feedthrough
+ * outputs (read after the inputs are set). On an FMI error, *fail_fmu / *fail_fn (0 get,
+ * 1 set, 2 doStep) / *fail_status name it; a non-finite value stops after its row. */
 int fmu_loop(int n, double t0, double h, int nf, void **comp, void **get, void **set, void **step,
-             const int *n_out, const unsigned *out_vr, const int *n_in, const unsigned *in_vr,
-             const int *in_src, int nu, const int *u_src, int nc, double *carry, const double *p,
-             double *rows, int *fail_fmu, int *fail_fn, int *fail_status) {
+             const int *n_pre, const unsigned *pre_vr, const int *n_in, const unsigned *in_vr,
+             const int *n_post, const unsigned *post_vr, const int *in_src, int nu, const int *u_src,
+             int nc, double *carry, const double *p, double *rows, int *fail_fmu, int *fail_fn,
+             int *fail_status) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
     casadi_real *res[sz_res > 2 ? sz_res : 2];
     casadi_int iw[sz_iw + 1];
     casadi_real w[sz_w + 1];
-    int nyf = 0, nin = 0;
-    for (int f = 0; f < nf; f++) { nyf += n_out[f]; nin += n_in[f]; }
-    int nrow = nyf + NROW;
+    int npre = 0, nin = 0, npost = 0;
+    for (int f = 0; f < nf; f++) { npre += n_pre[f]; nin += n_in[f]; npost += n_post[f]; }
+    int nrow = npre + npost + NROW;
     double u[nu + 1], t, carry_next[nc + 1], in_val[nin + 1];
-    int mem = STEP_checkout();
+    int mem = STEP_checkout(), s;
     for (int k = 0; k <= n; k++) {
-        double *row = rows + (size_t)k * nrow;
+        double *row = rows + (size_t)k * nrow, *y = row;
+        const unsigned *vr = pre_vr;
         t = t0 + k * h;
-        const unsigned *vr = out_vr;
-        double *yf = row;
         for (int f = 0; f < nf; f++) {
-            int s = ((get_real_t)get[f])(comp[f], vr, n_out[f], yf);
-            if (s > 1) { *fail_fmu = f; *fail_fn = 0; *fail_status = s; STEP_release(mem); return k; }
-            vr += n_out[f];
-            yf += n_out[f];
+            if (n_pre[f] && (s = ((get_real_t)get[f])(comp[f], vr, n_pre[f], y)) > 1) FAIL(f, 0, s, k);
+            vr += n_pre[f];
+            y += n_pre[f];
         }
         for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
         arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
-        res[0] = carry_next; res[1] = row + nyf;
+        res[0] = carry_next; res[1] = row + npre + npost;
         STEP(arg, res, iw, w, mem);
+        for (int j = 0; j < nin; j++) in_val[j] = row[in_src[j]];
+        const unsigned *ivr = in_vr, *ovr = post_vr;
+        const double *iv = in_val;
+        y = row + npre;
+        for (int f = 0; f < nf; f++) {
+            if (n_in[f] && (s = ((set_real_t)set[f])(comp[f], ivr, n_in[f], iv)) > 1) FAIL(f, 1, s, k);
+            if (n_post[f] && (s = ((get_real_t)get[f])(comp[f], ovr, n_post[f], y)) > 1) FAIL(f, 0, s, k);
+            ivr += n_in[f]; iv += n_in[f]; ovr += n_post[f]; y += n_post[f];
+        }
         for (int j = 0; j < nrow; j++)
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
         if (k == n) break;
-        for (int j = 0; j < nin; j++) in_val[j] = row[in_src[j]];
-        vr = in_vr;
-        const double *iv = in_val;
-        for (int f = 0; f < nf; f++) {
-            int s = n_in[f] ? ((set_real_t)set[f])(comp[f], vr, n_in[f], iv) : 0;
-            if (s > 1) { *fail_fmu = f; *fail_fn = 1; *fail_status = s; STEP_release(mem); return k + 1; }
-            s = ((do_step_t)step[f])(comp[f], t, h, 1);
-            if (s > 1) { *fail_fmu = f; *fail_fn = 2; *fail_status = s; STEP_release(mem); return k + 1; }
-            vr += n_in[f];
-            iv += n_in[f];
-        }
+        for (int f = 0; f < nf; f++)
+            if ((s = ((do_step_t)step[f])(comp[f], t, h, 1)) > 1) FAIL(f, 2, s, k + 1);
         for (int j = 0; j < nc; j++) carry[j] = carry_next[j];
     }
     STEP_release(mem);
@@ -105,8 +108,10 @@ def fmu_loop_unsupported(system: Any) -> str | None:
     for b in fmus:
         if not isinstance(b, FMUBlock) or b.fmi_kind != "cs" or not b.archive.model_description.fmiVersion.startswith("2"):
             return f"block {b.name!r} is not an FMI 2 co-simulation FMU block"
-        if any(b.feedthrough.values()):
-            return f"FMU block {b.name!r} has direct feedthrough"
+        used = {o for (blk, o) in system.sources.values() if blk == b.name}
+        fed = sorted(o for o, deps in b.feedthrough.items() if deps and o in used)
+        if fed:
+            return f"FMU block {b.name!r} has connected direct-feedthrough output(s) {', '.join(fed)}"
         if any(p.type is not PortType.REAL for p in (*b.inputs.values(), *b.outputs.values())):
             return f"FMU block {b.name!r} has non-Real ports"
     return None
@@ -163,15 +168,20 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
     driver = _library(code).fmu_loop
     driver.restype = c_int
 
-    # row layout: [FMU outputs (block order), native outputs, native states]
-    fmu_cols = [f"{b.name}.{o}" for b in fmus for o in b.outputs]
-    native_cols = list(sub.outputs) + list(step.sym.states)
-    cols = fmu_cols + native_cols
+    # row layout: [FMU outputs without feedthrough, FMU feedthrough outputs, native outputs, native states]
+    pre = [[o for o in b.outputs if not b.feedthrough[o]] for b in fmus]
+    post = [[o for o in b.outputs if b.feedthrough[o]] for b in fmus]
+    cols = ([f"{b.name}.{o}" for b, names in zip(fmus, pre) for o in names]
+            + [f"{b.name}.{o}" for b, names in zip(fmus, post) for o in names]
+            + list(sub.outputs) + list(step.sym.states))
     index = {c: i for i, c in enumerate(cols)}
-    in_src = [index[".".join(system.sources[(b.name, i)])] for b in fmus for i in b.inputs
-              if (b.name, i) in system.sources]
     in_names = [[i for i in b.inputs if (b.name, i) in system.sources] for b in fmus]
+    in_src = [index[".".join(system.sources[(b.name, i)])] for b, names in zip(fmus, in_names) for i in names]
     u_src = [index[".".join(system.sources[tuple(e.split(".", 1))])] for e in sub.inputs]
+
+    def vrs(groups: list[list[str]]) -> tuple[Any, Any]:
+        return (_ints([len(g) for g in groups]),
+                _ints([b.variables[v].valueReference for b, g in zip(fmus, groups) for v in g], c_uint))
 
     messages: list[LogMessage] = []
     info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
@@ -188,17 +198,13 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
         done = driver(
             c_int(n), c_double(settings.start_time), c_double(settings.step), c_int(len(fmus)),
             (c_void_p * len(runs))(*[r.instance.c for r in runs]), *[(c_void_p * len(runs))(*p) for p in ptrs],
-            _ints([len(b.outputs) for b in fmus]),
-            _ints([b.variables[o].valueReference for b in fmus for o in b.outputs], c_uint),
-            _ints([len(names) for names in in_names]),
-            _ints([b.variables[i].valueReference for b, names in zip(fmus, in_names) for i in names], c_uint),
-            _ints(in_src), c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
+            *vrs(pre), *vrs(in_names), *vrs(post), _ints(in_src), c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
             rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail])
         if fail[0].value >= 0:
             inst = runs[fail[0].value].instance
             fn = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")[fail[1].value]
-            t_fail = settings.start_time + (done - (0 if fn == "fmi2GetReal" else 1)) * settings.step
+            t_fail = settings.start_time + (done - (1 if fn == "fmi2DoStep" else 0)) * settings.step
             raise FMUError(inst.block, fn, fail[2].value, t_fail, inst.last_error)
     finally:
         for b, r in zip(fmus, runs):

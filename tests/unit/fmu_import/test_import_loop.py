@@ -73,7 +73,7 @@ def test_non_finite_value_stops_like_the_python_master(fmus):
      "'ball' is not an FMI 2 co-simulation FMU block"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"])], inputs=["ft.u1"]), "external inputs"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0)], [("ft.y", "g.u")]),
-     "'ft' has direct feedthrough"),
+     "'ft' has connected direct-feedthrough output(s) y"),
     (lambda f: System("s", [FMUBlock("dq", f["dahlquist"])]), "'dq' has non-Real ports"),
 ])
 def test_unsupported_systems_say_why(fmus, make, reason):
