@@ -6,7 +6,8 @@ with gcc. In the same run, over 10^5 communication steps of 1 ms:
   (c) the closed loop field -> synchronizing controller -> DDR FMU (paper 7.2 on the centerline
       field), Jacobi master, native part compiled, FMU stepped through fmi2DoStep (run_fmu_loop);
       and the same loop through the Python block-by-block master (simulate(compiled=False));
-  (e) fmpy.simulate_fmu of the plant FMU alone (constant wheel speeds), recording every step.
+  (e) fmpy.simulate_fmu of the plant FMU alone (constant wheel speeds), recording every step;
+  and one FMUBlock's advance + outputs_at against fmpy's FMU2Slave setReal + doStep + getReal.
 
     python benchmarks/master_fmu.py [--steps 100000]
 """
@@ -67,6 +68,41 @@ def best_rate(run, steps: int, repeats: int) -> float:
     return steps / min(times)
 
 
+def block_steps(fmu: Path, n: int) -> None:
+    """n steps of the plant alone through the FMUBlock's own step API."""
+    from cosim.blocks.base import RunInfo
+
+    block = FMUBlock("robot", fmu)
+    state = block.initialize(RunInfo(0.0, n * STEP, STEP))
+    u = {"omega_R": 1.0, "omega_L": 0.5}
+    for k in range(n):
+        state = block.advance(k * STEP, STEP, state, u)
+        block.outputs_at((k + 1) * STEP, state, u)
+    block.terminate(state)
+
+
+def fmpy_steps(fmu: Path, n: int) -> None:
+    """n steps of the plant alone through fmpy's FMU2Slave (setReal, doStep, getReal)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    unzip = extract(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier)
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    ins, outs = [vr["omega_R"], vr["omega_L"]], [vr["x"], vr["y"], vr["theta"]]
+    for k in range(n):
+        slave.setReal(ins, [1.0, 0.5])
+        slave.doStep(k * STEP, STEP)
+        slave.getReal(outs)
+    slave.terminate()
+    slave.freeInstance()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=100_000)
@@ -89,9 +125,15 @@ def main() -> None:
         assert len(ref) == n + 1
         fmpy_rate = best_rate(lambda: simulate_fmu(str(fmu), stop_time=stop, output_interval=STEP,
                                                    start_values={"omega_R": 1.0, "omega_L": 0.5}), n, 2)
+        block_rate = best_rate(lambda: block_steps(fmu, n), n, 2)
+        slave_rate = best_rate(lambda: fmpy_steps(fmu, n), n, 2)
     print(f"(c) compiled Jacobi loop, plant as FMU ({n} steps): {ours:.3g} steps/s")
     print(f"(c') Python block-by-block master, plant as FMU ({m} steps): {python:.3g} steps/s")
     print(f"(e) fmpy.simulate_fmu, plant FMU alone ({n} steps): {fmpy_rate:.3g} steps/s")
+    print(f"FMUBlock advance + outputs_at, plant alone ({n} steps): {block_rate:.3g} steps/s")
+    print(f"fmpy FMU2Slave setReal + doStep + getReal, plant alone ({n} steps): {slave_rate:.3g} steps/s")
+    print(f"FMU block step: ours {block_rate:.3g} steps/s vs fmpy FMU2Slave {slave_rate:.3g} steps/s "
+          f"= {block_rate / slave_rate:.2f}x")
     print(f"plant-as-FMU master: ours {ours:.3g} steps/s vs fmpy.simulate_fmu {fmpy_rate:.3g} steps/s "
           f"= {ours / fmpy_rate:.2f}x")
     print(f"plant-as-FMU Python block master: ours {python:.3g} steps/s vs fmpy.simulate_fmu {fmpy_rate:.3g} "

@@ -41,6 +41,7 @@ class Instance:
         self.time = 0.0
         self.last_error = ""
         self.alive = True
+        self.initialized = False
 
     def check(self, function: str, status: int) -> None:
         """Raise :class:`FMUError` when ``status`` is worse than Warning."""
@@ -48,9 +49,11 @@ class Instance:
             raise FMUError(self.block, function, status, self.time, self.last_error)
 
     def free(self) -> None:
-        """Terminate and free the instance (idempotent)."""
+        """Terminate (when initialized) and free the instance; idempotent, statuses ignored."""
         if self.alive:
             self.alive = False
+            if self.initialized:
+                getattr(self._dll, f"fmi{self.version}Terminate")(self.c)
             self.fmu.freeInstance()
 
 
@@ -75,10 +78,10 @@ class Fmi2(Instance):
                   instanceName=block)
 
         def logger(env, name, status, category, message):  # noqa: ANN001 - ctypes callback
-            text = message.decode("utf-8", "replace")
+            text = (message or b"").decode("utf-8", "replace")
             if status > 1:
                 self.last_error = text
-            log(category.decode("utf-8", "replace"), text, status)
+            log((category or b"").decode("utf-8", "replace"), text, status)
 
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -114,6 +117,7 @@ class Fmi2(Instance):
 
     def exit_initialization(self) -> None:
         self.check("fmi2ExitInitializationMode", self._dll.fmi2ExitInitializationMode(self.c))
+        self.initialized = True
 
     # -- values -------------------------------------------------------------------------
     def buffers(self, type_: str, vrs: list[int]) -> tuple[Any, Any]:
@@ -234,6 +238,7 @@ class Fmi3(Instance):
 
     def exit_initialization(self) -> None:
         self.check("fmi3ExitInitializationMode", self._dll.fmi3ExitInitializationMode(self.c))
+        self.initialized = True
 
     def buffers(self, type_: str, vrs: list[int]) -> tuple[Any, Any]:
         return _array(c_uint, vrs), (self._ctype[type_] * len(vrs))()

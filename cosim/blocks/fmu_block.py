@@ -167,7 +167,7 @@ class FMUBlock(Block):
                  logging: bool = False) -> None:
         archive = fmu if isinstance(fmu, FMUArchive) else load_fmu(fmu)
         md = archive.model_description
-        self.archive, self.fmu_name = archive, f"{archive.path.name}"
+        self.archive, self.fmu_name = archive, archive.path.name
         label = self.fmu_name
         if kind is None:
             kind = archive.kinds[0]
@@ -194,8 +194,10 @@ class FMUBlock(Block):
                          v.description or "") for v in in_vars]
         out_vars = [v for v in variables if v.causality == "output"]
         for v in in_vars + out_vars:
-            if v.dimensions:
-                raise ValueError(f"FMU block {name!r} ({label}): array variable {v.name!r} is not supported")
+            if v.dimensions or v.type not in _PORT_TYPE:
+                raise ValueError(f"FMU block {name!r} ({label}): port {v.name!r} ({v.type}"
+                                 f"{', array' if v.dimensions else ''}) is not supported; expected a scalar "
+                                 "Real, Integer, Boolean or String variable")
         out_ports = [Port(v.name, _PORT_TYPE[v.type], v.unit or "", None, v.description or "") for v in out_vars]
         pars = [Parameter(v.name, self.values.get(v.name, _start(v)), _PORT_TYPE[v.type], v.unit or "",
                           v.description or "") for v in variables if v.causality == "parameter"]
@@ -326,8 +328,7 @@ class FMUBlock(Block):
                 values = g.values[:]
                 if not all(map(math.isfinite, values)):
                     bad = next(n for n, v in zip(g.names, values) if not math.isfinite(v))
-                    raise FloatingPointError(f"FMU block {self.name!r}: output {bad!r} is "
-                                             f"{out.get(bad, values[g.names.index(bad)])} at t={t:.9g}")
+                    raise FloatingPointError(f"FMU block {self.name!r}: output {bad!r} is not finite at t={t:.9g}")
             elif g.type == "String":
                 values = [v.decode("utf-8") for v in g.values]
             elif g.type == "Boolean":
