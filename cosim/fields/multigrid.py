@@ -20,11 +20,10 @@ import numpy as np
 
 from .problem import GridProblem
 
-_COARSEST_CELLS = 256
+_COARSEST_CELLS = 64
 
 
-@numba.njit(parallel=True, cache=True)
-def _sweep(e, f, cx, cy, diag, free, color):  # pragma: no cover - compiled
+def _sweep_py(e, f, cx, cy, diag, free, color):  # pragma: no cover - compiled
     ny, nx = e.shape
     for i in numba.prange(ny):
         for j in range((i + color) % 2, nx, 2):
@@ -41,8 +40,7 @@ def _sweep(e, f, cx, cy, diag, free, color):  # pragma: no cover - compiled
                 e[i, j] = s / diag[i, j]
 
 
-@numba.njit(parallel=True, cache=True)
-def _residual(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
+def _residual_py(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
     ny, nx = e.shape
     for i in numba.prange(ny):
         for j in range(nx):
@@ -61,8 +59,7 @@ def _residual(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
                 r[i, j] = 0.0
 
 
-@numba.njit(parallel=True, cache=True)
-def _restrict(r, rc, freec):  # pragma: no cover - compiled
+def _restrict_py(r, rc, freec):  # pragma: no cover - compiled
     """Transpose of bilinear prolongation: weights 1/4, 3/4, 3/4, 1/4 per axis."""
     ny, nx = r.shape
     nyc, nxc = rc.shape
@@ -81,8 +78,7 @@ def _restrict(r, rc, freec):  # pragma: no cover - compiled
             rc[ic, jc] = s
 
 
-@numba.njit(parallel=True, cache=True)
-def _prolong_add(ec, e, free):  # pragma: no cover - compiled
+def _prolong_add_py(ec, e, free):  # pragma: no cover - compiled
     """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells."""
     ny, nx = e.shape
     nyc, nxc = ec.shape
@@ -103,12 +99,27 @@ def _prolong_add(ec, e, free):  # pragma: no cover - compiled
                 e[i, j] += s
 
 
+def _compiled(fn):
+    """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
+    machine small parallel regions cost more in waiting than they save."""
+    return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(fn)
+
+
+_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG = (_compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py))
+PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
+
+
 @dataclass
 class _Level:
     cx: np.ndarray
     cy: np.ndarray
     diag: np.ndarray
     free: np.ndarray  # uint8
+
+    @property
+    def kernels(self):
+        k = int(self.free.size >= PARALLEL_CELLS)
+        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k]
 
 
 def _coarsen(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, anchor: np.ndarray):
@@ -172,19 +183,20 @@ class MultigridPreconditioner:
         if k == len(self.levels) - 1:
             e.ravel()[self._coarse_cells] = self._coarse_pinv @ f.ravel()[self._coarse_cells]
             return
+        sweep, residual, _, prolong = lv.kernels
         for _ in range(self.smoothing):
-            _sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
-            _sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
+            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
+            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
         r = self._work[k][0]
-        _residual(e, f, lv.cx, lv.cy, lv.diag, lv.free, r)
+        residual(e, f, lv.cx, lv.cy, lv.diag, lv.free, r)
         nxt = self.levels[k + 1]
         fc, ec = self._work[k + 1][1], np.zeros(nxt.diag.shape)
-        _restrict(r, fc, nxt.free)
+        nxt.kernels[2](r, fc, nxt.free)
         self._cycle(k + 1, fc, ec)
-        _prolong_add(ec, e, lv.free)
+        prolong(ec, e, lv.free)
         for _ in range(self.smoothing):
-            _sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
-            _sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
+            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
+            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
 
     def apply(self, r: np.ndarray) -> np.ndarray:
         """Approximate ``A_ff^{-1} r`` (r zero on fixed cells)."""
@@ -195,7 +207,7 @@ class MultigridPreconditioner:
     def operator(self, e: np.ndarray, out: np.ndarray) -> np.ndarray:
         """``A_ff e`` on the finest level (e zero on fixed cells)."""
         lv = self.levels[0]
-        _residual(e, np.zeros_like(e), lv.cx, lv.cy, lv.diag, lv.free, out)
+        lv.kernels[1](e, np.zeros_like(e), lv.cx, lv.cy, lv.diag, lv.free, out)
         np.negative(out, out=out)
         return out
 

@@ -1,0 +1,137 @@
+"""Solvers: GMG-PCG against sparse LU, an independent numpy stencil, second-order
+convergence on a known harmonic function, and the discrete maximum principle."""
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spl
+
+from cosim.fields import GridProblem, SolverSpec, Workspace, WorkspaceSpec, assemble, build_problem
+from cosim.fields import solve_linear, solve_multigrid
+
+
+def stencil_residual(u, cx, cy, fixed, ghost):
+    """Plain numpy flux balance sum c (u_nb - u) per free cell, written independently of the package."""
+    ny, nx = u.shape
+    pad = np.zeros((ny + 2, nx + 2))
+    pad[1:-1, 1:-1] = u
+    pad[1:-1, 0], pad[1:-1, -1] = ghost["left"], ghost["right"]
+    pad[0, 1:-1], pad[-1, 1:-1] = ghost["bottom"], ghost["top"]
+    r = np.zeros_like(u)
+    for i in range(ny):
+        for j in range(nx):
+            if fixed[i, j]:
+                continue
+            c = pad[i + 1, j + 1]
+            r[i, j] = (cx[i, j] * (pad[i + 1, j] - c) + cx[i, j + 1] * (pad[i + 1, j + 2] - c)
+                       + cy[i, j] * (pad[i, j + 1] - c) + cy[i + 1, j] * (pad[i + 2, j + 1] - c))
+    return r
+
+
+def random_problem(n, seed=0, gamma=False):
+    rng = np.random.default_rng(seed)
+    yy, xx = (np.mgrid[0:n, 0:n] + 0.5) / n
+    fixed = np.zeros((n, n), bool)
+    for _ in range(8):
+        c, r = rng.uniform(0.15, 0.85, 2), rng.uniform(0.03, 0.1)
+        fixed |= (xx - c[0]) ** 2 + (yy - c[1]) ** 2 < r * r
+    k = rng.uniform(0.05, 1.0, (n, n)) if gamma else np.ones((n, n))
+    cx = np.zeros((n, n + 1))
+    cy = np.zeros((n + 1, n))
+    cx[:, 1:-1] = 2 * k[:, 1:] * k[:, :-1] / (k[:, 1:] + k[:, :-1])
+    cy[1:-1, :] = 2 * k[1:, :] * k[:-1, :] / (k[1:, :] + k[:-1, :])
+    cx[:, 0], cx[:, -1], cy[0, :], cy[-1, :] = 2 * k[:, 0], 2 * k[:, -1], 2 * k[0, :], 2 * k[-1, :]
+    values = np.where(fixed, 1.0, 0.0)
+    anchor = np.zeros_like(fixed)
+    t = (n // 2, n // 8)
+    fixed[t], values[t], anchor[t] = True, 0.0, True
+    ghost = {k_: np.ones(n) for k_ in ("left", "right", "bottom", "top")}
+    return GridProblem(cx, cy, fixed, values, anchor, ghost)
+
+
+@pytest.mark.parametrize("gamma", [False, True])
+def test_multigrid_matches_sparse_lu_and_independent_stencil(gamma):
+    p = random_problem(96, seed=3, gamma=gamma)
+    u, info = solve_multigrid(p, tol=1e-10)
+    assert info.residual <= 1e-10
+    a, b, cells = assemble(p)
+    x = spl.spsolve(a.tocsc(), b)
+    assert np.max(np.abs(u.ravel()[cells] - x)) < 1e-7
+    r = stencil_residual(u, p.cx, p.cy, p.fixed, p.ghost)
+    assert np.linalg.norm(r) / np.linalg.norm(stencil_residual(p.initial(), p.cx, p.cy, p.fixed, p.ghost)) < 1e-9
+
+
+def test_assembled_matrix_is_the_stencil():
+    p = random_problem(20, seed=1, gamma=True)
+    a, b, cells = assemble(p)
+    v = np.random.default_rng(0).standard_normal(cells.size)
+    u = p.initial()
+    u.ravel()[cells] = v
+    # A v - b = -(flux residual) at free cells
+    np.testing.assert_allclose(a @ v - b, -stencil_residual(u, p.cx, p.cy, p.fixed, p.ghost).ravel()[cells], atol=1e-12)
+    assert abs(a - a.T).max() == 0
+
+
+def test_warm_start_needs_fewer_iterations():
+    p = random_problem(128, seed=2)
+    u, cold = solve_multigrid(p, tol=1e-8)
+    noisy = u + 1e-6 * np.random.default_rng(1).standard_normal(u.shape)
+    _, warm = solve_multigrid(p, tol=1e-8, x0=noisy)
+    assert warm.iterations < cold.iterations
+
+
+def harmonic(x, y):
+    return np.exp(np.pi * x) * np.sin(np.pi * y) / np.exp(np.pi)
+
+
+@pytest.mark.parametrize("backend", ["direct", "multigrid"])
+def test_second_order_convergence_on_known_harmonic_function(backend):
+    errors = []
+    for n in (16, 32, 64, 128):
+        h = 1.0 / n
+        c = (np.arange(n) + 0.5) * h
+        cx = np.ones((n, n + 1))
+        cy = np.ones((n + 1, n))
+        cx[:, 0] = cx[:, -1] = cy[0] = cy[-1] = 2.0  # wall half a cell from the centre
+        ghost = {"left": harmonic(0.0, c), "right": harmonic(1.0, c), "bottom": harmonic(c, 0.0), "top": harmonic(c, 1.0)}
+        fixed = np.zeros((n, n), bool)
+        p = GridProblem(cx, cy, fixed, np.zeros((n, n)), fixed.copy(), ghost)
+        u, info = solve_linear(p, backend, tol=1e-12)
+        xx, yy = np.meshgrid(c, c)
+        errors.append(np.abs(u - harmonic(xx, yy)).max())
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.8), (errors, orders)
+
+
+def neighbour_extremes(problem, u):
+    """Min and max over the neighbours (ghost edge values included) each cell is coupled to (non-zero face)."""
+    ny, nx = u.shape
+    g = problem.edge_values()
+    pad = np.zeros((ny + 2, nx + 2))
+    pad[1:-1, 1:-1] = u
+    pad[1:-1, 0], pad[1:-1, -1], pad[0, 1:-1], pad[-1, 1:-1] = g["left"], g["right"], g["bottom"], g["top"]
+    faces = [(problem.cx[:, :-1], pad[1:-1, :-2]), (problem.cx[:, 1:], pad[1:-1, 2:]),
+             (problem.cy[:-1, :], pad[:-2, 1:-1]), (problem.cy[1:, :], pad[2:, 1:-1])]
+    lo = np.min([np.where(c > 0, nb, np.inf) for c, nb in faces], axis=0)
+    hi = np.max([np.where(c > 0, nb, -np.inf) for c, nb in faces], axis=0)
+    return lo, hi
+
+
+@pytest.mark.parametrize("name,method", [("cluttered_7_10.yaml", "dirichlet"), ("neumann.yaml", "neumann"),
+                                         ("costmap.yaml", "gamma")])
+def test_discrete_maximum_principle(studies, name, method):
+    import yaml
+
+    data = yaml.safe_load((studies / name).read_text())
+    ws = Workspace(WorkspaceSpec(**data["workspace"]), base=studies)
+    problem = build_problem(ws, SolverSpec(method=method))
+    u, _ = solve_linear(problem, "direct")
+    free = ~problem.fixed
+    lo, hi = neighbour_extremes(problem, u)
+    # weighted average of the neighbours: never outside their range ...
+    assert np.all(u[free] >= lo[free] - 1e-12) and np.all(u[free] <= hi[free] + 1e-12)
+    # ... and no strict interior extremum: only the fixed cells (start, target, walls) hold extremes
+    strict_min = free & (u < lo)
+    strict_max = free & (u > hi)
+    assert not strict_min.any() and not strict_max.any()
+    assert u[free].min() >= problem.values[problem.fixed].min() - 1e-12
+    assert u[free].max() <= problem.values[problem.fixed].max() + 1e-12
