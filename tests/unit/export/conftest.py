@@ -1,4 +1,5 @@
-"""Each FMU is built once per test session, into a temporary folder (never trusted from fmus/)."""
+"""The FMUs are built once per test session by ``build_all`` (what ``cosim build-fmus`` runs) into a
+temporary folder: tests rebuild them and never trust the files in fmus/."""
 
 from __future__ import annotations
 
@@ -6,22 +7,29 @@ from pathlib import Path
 
 import pytest
 
-import cosim.models
-from cosim.export.fmi2_cs import export_fmi2_cs
-from cosim.export.fmi3_me import export_fmi3_me
-
-EXPORTERS = {"fmi3_me": export_fmi3_me, "fmi2_cs": export_fmi2_cs}
+from cosim.export.build_command import build_all
 
 
 @pytest.fixture(scope="session")
-def built(tmp_path_factory):
-    """``built(model_name, flavour) -> Path`` of the FMU, built on first use."""
-    root = tmp_path_factory.mktemp("fmus")
-    cache: dict[tuple[str, str], Path] = {}
+def build(tmp_path_factory):
+    """(out folder, manifest, failures, log lines) of one ``build_all`` with a stale file planted."""
+    out = tmp_path_factory.mktemp("fmus")
+    (out / "fmi2_cs").mkdir()
+    (out / "fmi2_cs" / "stale.fmu").write_bytes(b"old")
+    lines: list[str] = []
+    manifest, failures = build_all(out, tmp_path_factory.mktemp("no_studies"), lines.append)
+    return out, manifest, failures, lines
+
+
+@pytest.fixture(scope="session")
+def built(build):
+    """``built(model_name, flavour) -> Path`` of that FMU in the session's build."""
+    out = build[0]
 
     def get(name: str, flavour: str) -> Path:
-        if (name, flavour) not in cache:
-            cache[name, flavour] = EXPORTERS[flavour](cosim.models.get(name), root / flavour / f"{name}.fmu")
-        return cache[name, flavour]
+        path = out / flavour / f"{name}.fmu"
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} was not built; see the build log: {build[3]}")
+        return path
 
     return get

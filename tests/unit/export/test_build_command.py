@@ -9,17 +9,7 @@ from fmpy.validation import validate_fmu
 
 import cosim.models
 from cosim.cli import main
-from cosim.export.build_command import build_all, digest
-
-
-@pytest.fixture(scope="module")
-def build(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    (out / "fmi2_cs").mkdir()
-    (out / "fmi2_cs" / "stale.fmu").write_bytes(b"old")
-    lines: list[str] = []
-    manifest, failures = build_all(out, tmp_path_factory.mktemp("no_studies"), lines.append)
-    return out, manifest, failures, lines
+from cosim.export.build_command import FLAVOURS, digest
 
 
 def test_every_model_and_the_centerline_field_in_both_flavours(build):
@@ -39,12 +29,12 @@ def test_every_built_fmu_validates(build):
         assert validate_fmu(str(out / rel)) == [], rel
 
 
-def test_rebuilds_are_identical(build, built):
-    out, manifest, _, _ = build
+@pytest.mark.parametrize("flavour", ["fmi3_me", "fmi2_cs"])
+def test_rebuilds_are_identical(build, tmp_path, flavour):
+    _, manifest, _, _ = build
     for name in ("ddr_dynamic", "sync_kinematic_fsr"):
-        for flavour in ("fmi3_me", "fmi2_cs"):
-            assert digest(built(name, flavour)) == {k: v for k, v in manifest[f"{flavour}/{name}.fmu"].items()
-                                                    if k != "from"}
+        again = FLAVOURS[flavour](cosim.models.get(name), tmp_path / f"{name}.fmu")
+        assert digest(again) == {k: v for k, v in manifest[f"{flavour}/{name}.fmu"].items() if k != "from"}
 
 
 def test_export_command_writes_and_reports(tmp_path, capsys):
