@@ -1,8 +1,9 @@
-/* FMI 2.0 CS test FMU: Dahlquist / first-order system  der(x) = k*x + u,  RK4 with nsub sub-steps. */
+/* FMI 2.0 CS test FMU: Dahlquist / first-order system  der(x) = k*x + u,  RK4 with nsub sub-steps.
+ * Boolean output positive = x > 0, String output sign ("+" or "-") and String parameter label. */
 #define N_REAL 4
 #define N_INT 1
 #define N_BOOL 1
-#define N_STR 1
+#define N_STR 2
 #define N_STATES 1
 #define N_EVENT_INDICATORS 0
 #define NSUB_VR 0
@@ -24,6 +25,7 @@ static void model_reset(Model *m) {
 static void model_derivatives(Model *m) {
     m->r[DER_X] = m->r[K] * m->r[X] + m->r[U];
     m->b[0] = m->r[X] > 0;
+    strcpy(m->s[1], m->b[0] ? "+" : "-");
 }
 
 static void model_indicators(Model *m, double z[]) {}

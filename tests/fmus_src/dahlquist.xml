@@ -30,11 +30,15 @@
     <ScalarVariable name="label" valueReference="0" causality="parameter" variability="fixed" initial="exact">
       <String start="dahlquist"/>
     </ScalarVariable>
+    <ScalarVariable name="sign" valueReference="1" causality="output" variability="discrete" initial="calculated">
+      <String/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="1" dependencies=""/>
       <Unknown index="6" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="2" dependencies="1 4"/>
@@ -42,6 +46,7 @@
     <InitialUnknowns>
       <Unknown index="2"/>
       <Unknown index="6"/>
+      <Unknown index="8"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -43,14 +43,14 @@ def test_dahlquist_matches_fmpy_and_exact_solution(fmus):
 def test_ports_parameters_and_types(fmus):
     block = FMUBlock("dq", fmus["dahlquist"], params={"label": "first", "nsub": 2}, inputs={"u": 0.5})
     assert list(block.inputs) == ["u"] and block.inputs["u"].default == 0.5
-    assert block.outputs["positive"].type is PortType.BOOLEAN
+    assert block.outputs["positive"].type is PortType.BOOLEAN and block.outputs["sign"].type is PortType.STRING
     assert block.parameters["nsub"].type is PortType.INTEGER and block.parameters["nsub"].value == 2
     assert block.parameters["label"].value == "first"
     assert block.parameters["k"].value == -1.0  # the FMU's own start value
     assert block.can_rollback and not block.provides_directional_derivatives
     state = block.initialize(RunInfo(0.0, 1.0, 0.1))
     y = block.outputs_at(0.0, state, {"u": 0.5})
-    assert y == {"x": 1.0, "positive": True}
+    assert y == {"x": 1.0, "positive": True, "sign": "+"}
     assert isinstance(y["positive"], bool)
     inst = state.instance  # String parameter went in: read it back through the same buffers
     vr, buf = inst.buffers("String", [0])
@@ -65,7 +65,7 @@ def test_boolean_output_follows_state(fmus):
     assert block.outputs_at(0.0, state, {"u": -1.0})["positive"] is True
     state = block.advance(0.0, 0.5, state, {"u": -1.0})
     y = block.outputs_at(0.5, state, {"u": -1.0})
-    assert y["positive"] is False and y["x"] == pytest.approx(-0.3, abs=1e-12)
+    assert y["positive"] is False and y["sign"] == "-" and y["x"] == pytest.approx(-0.3, abs=1e-12)
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -13,7 +13,8 @@ def test_feedthrough_per_output_from_model_structure(fmus):
     block = FMUBlock("ft", fmus["feedthrough"])
     # y lists u1, z lists nothing, w has no dependencies attribute (depends on every input)
     assert block.feedthrough == {"y": frozenset({"u1"}), "z": frozenset(), "w": frozenset({"u1", "u2"})}
-    assert FMUBlock("dq", fmus["dahlquist"]).feedthrough == {"x": frozenset(), "positive": frozenset()}
+    assert FMUBlock("dq", fmus["dahlquist"]).feedthrough == {"x": frozenset(), "positive": frozenset(),
+                                                             "sign": frozenset()}
     assert FMUBlock("ball", fmus["bouncing_ball"]).feedthrough == {"h": frozenset(), "bounces": frozenset()}
 
 

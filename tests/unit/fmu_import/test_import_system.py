@@ -82,3 +82,12 @@ def test_algebraic_loop_through_a_feedthrough_fmu(fmus):
     assert system.describe_loops()
     result = simulate(system, Settings(stop_time=0.2, step=0.1, compiled=False))
     np.testing.assert_allclose(result["ft.y"], 0.8 / 1.4, rtol=1e-9)
+
+
+def test_boolean_and_string_outputs_are_recorded(fmus):
+    system = System("s", [FMUBlock("dq", fmus["dahlquist"], params={"k": 0.0}, start={"x": 0.25}),
+                          Constant("u", -1.0)], [("u.y", "dq.u")])
+    result = simulate(system, Settings(stop_time=0.5, step=0.1, compiled=False))
+    assert list(result["dq.sign"]) == ["+", "+", "+", "-", "-", "-"]
+    assert list(result["dq.positive"]) == [True, True, True, False, False, False]
+    np.testing.assert_allclose(result["dq.x"], 0.25 - result["time"], atol=1e-12)
