@@ -37,18 +37,31 @@ class Built:
     columns: list[str]
 
 
-def build_fields(loaded: LoadedStudy) -> dict[str, Any]:
-    """Load each field (a file relative to the study, or an inline spec) with ``cosim.fields.load_field``."""
+def build_fields(loaded: LoadedStudy, variant: str = "base", cache: dict | None = None) -> dict[str, Any]:
+    """Load each field of ``variant`` (a file relative to the study, or an inline spec) with
+    ``cosim.fields.load_field``; ``cache`` (spec text -> Field) shares fields between variants."""
     from cosim.fields.block import load_field
 
+    cfg = loaded.config
+    specs = cfg.field_specs()
+    changed = cfg.variants[variant].fields if variant != "base" else {}
+    for name in changed:
+        if name not in specs:
+            raise loaded.error(("variants", variant, "fields", name), f"unknown field {name!r}{_hint(name, list(specs))}")
     out = {}
-    specs = loaded.config.field_specs()
-    for name, spec in specs.items():
-        path = ("field",) if loaded.config.field is not None else ("fields", name)
-        try:
-            out[name] = load_field(loaded.base / spec) if isinstance(spec, str) else load_field(spec, base=loaded.base)
-        except Exception as exc:  # the field loader's own validation error, re-anchored at our line
-            raise loaded.error(path, f"field {name!r}: {exc}") from None
+    cache = {} if cache is None else cache
+    for name, spec in {**specs, **changed}.items():
+        if name in changed:
+            path: tuple = ("variants", variant, "fields", name)
+        else:
+            path = ("field",) if cfg.field is not None else ("fields", name)
+        key = repr(spec)
+        if key not in cache:
+            try:
+                cache[key] = load_field(loaded.base / spec) if isinstance(spec, str) else load_field(spec, base=loaded.base)
+            except Exception as exc:  # the field loader's own validation error, re-anchored at our line
+                raise loaded.error(path, f"field {name!r}: {exc}") from None
+        out[name] = cache[key]
     return out
 
 

@@ -101,19 +101,27 @@ def sign_time(time: np.ndarray, values: np.ndarray, sign: str, tolerance: float 
     return float(np.sum(dt[hit]))
 
 
-def polyline_distance(points: np.ndarray, path: np.ndarray, chunk: int = 512) -> np.ndarray:
-    """Distance from each point to the polyline ``path`` (exact, point to segment)."""
-    a, b = path[:-1], path[1:]
+def polyline_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance from each point to the polyline ``path`` (exact, point to segment).
+
+    The nearest vertex (k-d tree) bounds the distance from above; only segments with a
+    vertex within that bound plus half the longest segment can be closer."""
+    from scipy.spatial import cKDTree
+
+    points, path = np.atleast_2d(points), np.atleast_2d(path)
+    tree = cKDTree(path)
+    d_vertex, _ = tree.query(points)
     if len(path) == 1:
-        return np.hypot(*(points - path[0]).T)
-    ab = b - a
+        return d_vertex
+    a, ab = path[:-1], np.diff(path, axis=0)
     len2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-    out = np.empty(len(points))
-    for s in range(0, len(points), chunk):
-        p = points[s:s + chunk, None, :]
-        u = np.clip(np.sum((p - a) * ab, axis=2) / len2, 0.0, 1.0)
-        d = p - (a + u[..., None] * ab)
-        out[s:s + chunk] = np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
+    reach = d_vertex + 0.5 * float(np.sqrt(len2.max())) + 1e-12
+    out = d_vertex.copy()
+    for i, near in enumerate(tree.query_ball_point(points, reach)):
+        seg = np.unique(np.clip(np.concatenate([np.asarray(near) - 1, near]), 0, len(a) - 1))
+        u = np.clip(np.sum((points[i] - a[seg]) * ab[seg], axis=1) / len2[seg], 0.0, 1.0)
+        d = points[i] - (a[seg] + u[:, None] * ab[seg])
+        out[i] = min(out[i], float(np.sqrt(np.min(np.sum(d * d, axis=1)))))
     return out
 
 
@@ -122,7 +130,7 @@ def arc_length(path: np.ndarray) -> float:
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
 
 
-def path_deviation(robot_path: np.ndarray, planner_path: np.ndarray, max_points: int = 4000) -> float:
+def path_deviation(robot_path: np.ndarray, planner_path: np.ndarray, max_points: int = 2000) -> float:
     """delta_m (eq 14): max over the robot's path of its distance to the planner's path."""
     step = max(1, len(robot_path) // max_points)
     pts = np.vstack([robot_path[::step], robot_path[-1:]])

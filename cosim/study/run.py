@@ -49,13 +49,24 @@ class StudyOutcome:
         return all(c.passed for c in self.checks)
 
 
-def planner_path(fld: Any, start: np.ndarray, length: float) -> np.ndarray:
-    """The HPF planner's path (eq 2) from ``start``: ``cosim.fields.gradient_path``, run for at most
-    1.5 times ``length`` (the robot's path length) when the field has no target to stop at."""
-    from cosim.fields.path import gradient_path
+class PlannerPaths:
+    """The HPF planner's path (eq 2) from a start, by ``cosim.fields.gradient_path``, run for at
+    most 1.5 times ``length`` (the robot's path length) when the field has no target to stop
+    at; kept per (field, start, length) so that checks and plots of one study share it."""
 
-    step = min(0.02, max(length, 1e-3) / 2000)
-    return gradient_path(fld, np.asarray(start, float), step=step, tol=step, max_length=1.5 * length + 10 * step)
+    def __init__(self) -> None:
+        self._paths: dict[tuple, tuple[Any, np.ndarray]] = {}
+
+    def __call__(self, fld: Any, start: np.ndarray, length: float) -> np.ndarray:
+        from cosim.fields.path import gradient_path
+
+        key = (id(fld), *np.round(np.asarray(start, float), 12), round(float(length), 9))
+        if key not in self._paths:  # the field is kept with its path, so its id stays unique
+            step = min(0.02, max(length, 1e-3) / 2000)
+            path = gradient_path(fld, np.asarray(start, float), step=step, tol=step,
+                                 max_length=1.5 * length + 10 * step)
+            self._paths[key] = (fld, path)
+        return self._paths[key][1]
 
 
 def _settings(sim: S.SimulationSpec, quick: bool) -> Any:
@@ -88,15 +99,17 @@ def _robot_field(cfg: S.StudyConfig, built: Built, robot: str, fields: dict[str,
     return next(iter(fields.values()), None)
 
 
-def prepare(loaded: LoadedStudy, fields: dict[str, Any]) -> dict[str, Built]:
-    """Build (and so validate) every variant, with placeholder limits for relative saturations."""
-    built = {}
+def prepare(loaded: LoadedStudy) -> tuple[dict[str, Built], dict[str, dict[str, Any]]]:
+    """Load the fields and build (so validate) every variant, with placeholder limits for
+    relative saturations; returns the built variants and each variant's fields."""
+    built, fields, cache = {}, {}, {}
     for v in loaded.config.variant_names():
+        fields[v] = build_fields(loaded, v, cache)
         cfg = effective_config(loaded, v)
         rel = {n: 1.0 for n, s in cfg.signals.items() if isinstance(s, S.SaturationSpec) and s.relative is not None}
-        built[v] = build_system(loaded, v, fields, limits=rel)
-    validate_references(loaded, built, fields)
-    return built
+        built[v] = build_system(loaded, v, fields[v], limits=rel)
+    validate_references(loaded, built, fields["base"])
+    return built, fields
 
 
 def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick: bool = False) -> StudyOutcome:
@@ -105,15 +118,15 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
     Raises :class:`cosim.study.loader.StudyError` on invalid input, before anything is written."""
     loaded = study if isinstance(study, LoadedStudy) else load_study(study)
     cfg = loaded.config
-    fields = build_fields(loaded)
-    built = prepare(loaded, fields)
+    built, fields = prepare(loaded)
+    planner = PlannerPaths()
     runs: dict[str, Run] = {}
     notes: dict[str, Any] = {}
     total = sum(1 + bool(b.relative) for b in built.values())
     with tqdm(total=total, desc=cfg.name, unit="run", delay=1.0) as bar:
         for v, b in built.items():
             if b.relative:  # eq 58: T_m = C * max_t |T| of the unsaturated run
-                ref = build_system(loaded, v, fields, without=tuple(b.relative))
+                ref = build_system(loaded, v, fields[v], without=tuple(b.relative))
                 frame, _ = _simulate(ref, quick)
                 bar.update(1)
                 limits = {}
@@ -121,23 +134,22 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
                     peak = float(np.abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
                     limits[name] = s.relative * peak  # eq 58
                     notes.setdefault(v, {})[name] = {"unsaturated_peak": peak, "C": s.relative, "limit": limits[name]}
-                b = built[v] = build_system(loaded, v, fields, limits=limits)
+                b = built[v] = build_system(loaded, v, fields[v], limits=limits)
             frame, stopped = _simulate(b, quick)
             bar.update(1)
             if stopped:
                 notes.setdefault(v, {})["stopped"] = stopped
-            runs[v] = Run(frame, fields, planner_path)
+            runs[v] = Run(frame, fields[v], planner)
     metrics = {v: {name: measure(m.model_copy(update={"variant": v}), runs[v])
                    for name, m in cfg.metrics.items()} for v in runs}
     checks = [evaluate(c, runs, metrics) for c in cfg.checks]
     outcome = StudyOutcome(cfg.name, checks, metrics, runs, None, notes)
     if out_dir is not None:
-        outcome.out_dir = _write(loaded, built, outcome, Path(out_dir), fields, quick)
+        outcome.out_dir = _write(loaded, built, outcome, Path(out_dir), quick)
     return outcome
 
 
-def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, out: Path, fields: dict[str, Any],
-           quick: bool) -> Path:
+def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, out: Path, quick: bool) -> Path:
     cfg = loaded.config
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}-"))
@@ -152,8 +164,8 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
             robots = _robots(b.config, list(run.frame.columns))
             controls = cfg.outputs.controls or [b.sources[f"{r}.{i}"] for r in robots
                                                 for i in b.system.blocks[r].inputs if f"{r}.{i}" in b.sources]
-            fld = _robot_field(b.config, b, robots[0], fields) if robots else None
-            planner = (lambda p0, length, f=fld: planner_path(f, p0, length)) if fld is not None else None
+            fld = _robot_field(b.config, b, robots[0], dict(run.fields)) if robots else None
+            planner = (lambda p0, length, f=fld, paths=run.planner: paths(f, p0, length)) if fld is not None else None
             title = cfg.name if v == "base" else f"{cfg.name} ({v})"
             write_plots(where, run.frame, cfg.outputs.plots if robots else [], robots, controls, fld, planner, title,
                         compare=frames if v == "base" else None)

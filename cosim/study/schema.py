@@ -336,9 +336,11 @@ class CheckSpec(_Strict):
 # -- variants ------------------------------------------------------------------------------
 class VariantSpec(_Strict):
     """The same study with changes: ``parameters``/``start`` as ``block.name: value``,
-    ``signals`` replaced or removed (``null``), ``simulation`` overridden."""
+    ``signals`` replaced or removed (``null``), ``fields`` replaced (by name), ``simulation``
+    overridden."""
 
     description: str = ""
+    fields: dict[str, str | dict[str, Any]] = {}
     parameters: dict[str, Number | bool | str] = {}
     start: dict[str, Number] = {}
     signals: dict[str, SignalSpec | None] = {}

@@ -1,0 +1,99 @@
+name: "7.10 dynamic DDR in a cluttered environment"
+description: >
+  Paper 7.10: the dynamic DDR with the controller of 7.7 (directional damping, K1 = 1,
+  K2 = 4, KD1 = KD2 = 2, W = r = 1; M = 1 kg, I = 0.125 kg m^2 our choice) moves from
+  (10, 10), theta = 0, to (40, 40) through an HPF. Figures 54 and 58 are not given
+  numerically: we use the field helper's workspaces studies/fields/cluttered_7_10.yaml
+  and cluttered_7_10_complex.yaml (50 x 50 m, Dirichlet HPF, guidance the normalized
+  direction of -grad V at speed 1, slowed within 2 m of the target).
+  Variants: saturated, torques limited to +-T_m = C max(max_t |T_R|, max_t |T_L|) of the
+  unsaturated run with C = 0.002 (eq 58, the paper's 99.8 %); complex, the second
+  environment.
+  Claims: the robot's path almost coincides with the HPF path and never enters an
+  obstacle; with C = 0.002 it still reaches the target along nearly the same path; the
+  second environment also works. "Almost identical" is checked as delta_m <= 0.5 m (1 %
+  of the workspace).
+
+field: ../fields/cluttered_7_10.yaml
+
+blocks:
+  robot:
+    model: ddr_dynamic
+    parameters: {M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+    start: {x: 10.0, y: 10.0, theta: 0.0, v: 0.0, omega: 0.0}
+  controller:
+    model: sync_dynamic_ddr
+    parameters: {K1: 1.0, K2: 4.0, KD1: 2.0, KD2: 2.0, eta_mode: 1, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+  guidance:
+    field: field
+
+connections:
+  - robot.x -> guidance.x
+  - robot.y -> guidance.y
+  - robot.x -> controller.x
+  - robot.y -> controller.y
+  - robot.theta -> controller.theta
+  - robot.v -> controller.v
+  - robot.omega -> controller.omega
+  - guidance.gx -> controller.gx
+  - guidance.gy -> controller.gy
+  - controller.T_R -> robot.T_R
+  - controller.T_L -> robot.T_L
+
+simulation:
+  stop_time: 100.0
+  step: 0.02
+  fused: true
+  quick: {stop_time: 80.0}
+
+variants:
+  saturated:
+    description: "eq 58 torque saturation, C = 0.002"
+    signals:
+      saturation: {type: saturation, relative: 0.002, at: [robot.T_R, robot.T_L]}
+  complex:
+    description: "the second, more complex environment (figure 58)"
+    fields:
+      field: ../fields/cluttered_7_10_complex.yaml
+
+metrics:
+  peak_torque: {type: extreme, kind: max, signal: "max(abs(controller.T_R), abs(controller.T_L))"}
+  delta_m: {type: path_deviation, robot: robot}
+
+checks:
+  - name: reaches the target
+    claim: "point-to-point motion to (40, 40)"
+    measure: {type: final_distance, position: robot, point: [40.0, 40.0]}
+    max: 0.5
+  - name: path almost coincides with the HPF path
+    claim: "the HPF trajectory and the robot's trajectory are almost identical (figure 55)"
+    measure: {type: path_deviation, robot: robot}
+    max: 0.5
+  - name: never inside an obstacle
+    claim: "obstacle-free motion"
+    measure: {type: obstacle_samples, robot: robot}
+    max: 0
+  - name: saturated (C = 0.002) reaches the target
+    claim: "the trajectory is virtually unaffected up to 99.8 % saturation (figure 57)"
+    measure: {type: final_distance, position: robot, point: [40.0, 40.0], variant: saturated}
+    max: 0.5
+  - name: saturated path almost coincides with the HPF path
+    claim: "virtually unaffected trajectory at C = 0.002"
+    measure: {type: path_deviation, robot: robot, variant: saturated}
+    max: 0.5
+  - name: saturated never inside an obstacle
+    claim: "obstacle-free motion under saturation"
+    measure: {type: obstacle_samples, robot: robot, variant: saturated}
+    max: 0
+  - name: complex environment reaches the target
+    claim: "a well-behaved response in the second environment (figure 59)"
+    measure: {type: final_distance, position: robot, point: [40.0, 40.0], variant: complex}
+    max: 0.5
+  - name: complex environment follows the HPF path
+    claim: "the robot follows the guidance in the second environment"
+    measure: {type: path_deviation, robot: robot, variant: complex}
+    max: 0.5
+  - name: complex environment never inside an obstacle
+    claim: "obstacle-free motion in the second environment"
+    measure: {type: obstacle_samples, robot: robot, variant: complex}
+    max: 0
