@@ -187,6 +187,10 @@ def run_fused(system: System, settings: "Settings") -> Result:
 
 def run_variable(system: System, settings: "Settings") -> Result:
     """Error-controlled communication step (step doubling, first-order estimate) with rollback."""
+    fixed = [n for n, b in system.blocks.items() if getattr(b, "requires_fixed_step", False)]
+    if fixed:
+        raise ValueError(f"algorithm 'variable' changes the communication step; block(s) {', '.join(map(repr, fixed))} "
+                         "need a fixed step (use 'jacobi' or 'gauss_seidel')")
     blockers = [n for n, b in system.blocks.items() if not b.can_rollback]
     if blockers:
         raise RollbackError(f"algorithm 'variable' needs every block to save and restore its state; "

@@ -111,6 +111,8 @@ class ModelBlock(Block):
         return dict(zip(self.model.outputs, y.tolist()))
 
     def advance(self, t: float, h: float, state: np.ndarray, inputs: Mapping[str, Any]) -> np.ndarray:
+        if not self.model.states:  # a static map (controller) has nothing to integrate
+            return state
         n = self.substeps_for(h)
         if n not in self._steps:  # a per-instance memo of compiled step calls
             self._steps[n] = FastCall(_rk4_cached(self.model, n))

@@ -275,6 +275,7 @@ class Delay(_Signal):
         super().__init__(name, [Port(n) for n in ins], [Port(n) for n in outs],
                          [Parameter("delay", float(delay)), Parameter("initial", float(initial))], {})
         self.delay, self.initial = float(delay), float(initial)
+        self.requires_fixed_step = True
         self._build()
 
     def steps_for(self, step: float) -> int:

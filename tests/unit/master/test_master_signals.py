@@ -81,6 +81,8 @@ def test_delay_shifts_by_whole_steps():
         np.testing.assert_allclose(y[3:], u[:-3], atol=1e-12)
     with pytest.raises(ValueError, match="whole number"):
         simulate(s, Settings(stop_time=1.0, step=0.25, compiled=False))
+    with pytest.raises(ValueError, match="block\\(s\\) 'd' need a fixed step"):
+        simulate(s, Settings(stop_time=1.0, step=0.1, algorithm="variable"))
 
 
 def test_gain_and_sum():
