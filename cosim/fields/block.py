@@ -181,7 +181,8 @@ class GridSpline:
 
 
 def grid_spline(solution: GridSolution) -> GridSpline:
-    """The spline of log U (Dirichlet-type fields; walls below) or of V (walls above, mildly)."""
+    """The spline of log U (Dirichlet-type fields; walls below) or of V (walls above, mildly, so that
+    paths along no-flux walls drift away from them rather than into them)."""
     ws = solution.workspace
     free = ~solution.problem.fixed | solution.problem.anchor
     p = GridSpline.PAD
@@ -190,8 +191,8 @@ def grid_spline(solution: GridSolution) -> GridSpline:
         data = np.pad(np.where(free, solution.log_u, 0.0), p)
         return GridSpline(ws, wall_fill(data, free_pad, lower=True, penalty=1.0))
     span = float(np.ptp(solution.V[free])) or 1.0
-    data = wall_fill(solution.V, free, lower=False, penalty=0.02 * span / max(ws.nx, ws.ny))
-    return GridSpline(ws, np.pad(data, p, mode="edge"))  # no-flux walls: replicate the edge
+    data = np.pad(np.where(free, solution.V, 0.0), p)
+    return GridSpline(ws, wall_fill(data, free_pad, lower=False, penalty=0.02 * span / max(ws.nx, ws.ny)))
 
 
 def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSpec = GuidanceSpec(),

@@ -28,31 +28,32 @@ def gradient_paths(field: Field, starts: np.ndarray, step: float | None = None, 
         return np.divide(g, n, out=np.zeros_like(g), where=n > 0)
 
     p = starts.copy()
-    paths = [[s.copy()] for s in starts]
+    history = [p.copy()]
+    last = np.zeros(len(p), int)  # index into history of each path's final point
+    arrived = np.zeros(len(p), bool)
     active = np.ones(len(p), bool)
     if field.target is not None:
-        active &= np.linalg.norm(p - field.target, axis=1) > tol
-        for i in np.flatnonzero(~active):
-            paths[i].append(field.target.copy())
-    for _ in range(int(max_length / step)):
+        arrived = np.linalg.norm(p - field.target, axis=1) <= tol
+        active &= ~arrived
+    for n in range(1, int(max_length / step) + 1):
         if not active.any():
             break
         k1 = direction(p)
         k2 = direction(p + 0.5 * step * k1)
         k3 = direction(p + 0.5 * step * k2)
         k4 = direction(p + step * k3)
-        move = step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        stalled = np.linalg.norm(k1, axis=1) == 0
-        p = np.where(active[:, None], p + move, p)
-        for i in np.flatnonzero(active):
-            paths[i].append(p[i].copy())
-        active &= ~stalled
+        moving = active & (np.linalg.norm(k1, axis=1) > 0)
+        p = np.where(moving[:, None], p + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4), p)
+        history.append(p.copy())
+        last[moving] = n
+        active = moving
         if field.target is not None:
-            near = np.linalg.norm(p - field.target, axis=1) <= tol
-            for i in np.flatnonzero(active & near):
-                paths[i].append(field.target.copy())
+            near = active & (np.linalg.norm(p - field.target, axis=1) <= tol)
+            arrived |= near
             active &= ~near
-    return [np.asarray(q) for q in paths]
+    h = np.asarray(history)
+    paths = [h[: last[i] + 1, i] for i in range(len(p))]
+    return [np.vstack([q, field.target]) if arrived[i] else q for i, q in enumerate(paths)]
 
 
 def gradient_path(field: Field, start: np.ndarray | None = None, step: float | None = None,

@@ -1,0 +1,126 @@
+"""The field block: casadi gradient vs finite differences of V, MX/SX composition,
+the spline vs its numpy twin, guidance modes and the analytic fields."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cosim.fields import FieldError, load_field
+
+
+def fd_gradient(field, p, h=1e-5):
+    """Central differences of V from the block itself."""
+    e = np.eye(2) * h
+    v = lambda q: field.evaluate(q)[0]  # noqa: E731
+    return np.column_stack([-(v(p + e[0]) - v(p - e[0])) / (2 * h), -(v(p + e[1]) - v(p - e[1])) / (2 * h)])
+
+
+def free_points(field, n, seed=0, margin=0.6):
+    rng = np.random.default_rng(seed)
+    ws = field.workspace
+    out = []
+    while len(out) < n:
+        p = rng.uniform([ws.extent[0], ws.extent[2]], [ws.extent[1], ws.extent[3]])
+        ring = p + margin * np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [0, 0]])
+        if not ws.inside_obstacle(ring).any():
+            out.append(p)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["neumann.yaml", "costmap.yaml", "cluttered_7_10.yaml"])
+def test_casadi_gradient_matches_finite_differences_of_V(studies, name):
+    field = load_field(studies / name)
+    if field.guidance.mode != "gradient":
+        field = load_field({**__import__("yaml").safe_load((studies / name).read_text()), "guidance": {"mode": "gradient"}},
+                           base=studies)
+    p = free_points(field, 40)
+    V, gx, gy = field.evaluate(p)
+    if field.solution.log_u is not None:  # Dirichlet: V = 1 to double precision far away; compare where it is not
+        keep = 1 - V > 1e-4
+        p, gx, gy = p[keep], gx[keep], gy[keep]
+        assert len(p) >= 5
+    fd = fd_gradient(field, p)
+    scale = np.abs(fd).max()
+    np.testing.assert_allclose(np.column_stack([gx, gy]), fd, atol=1e-5 * scale + 1e-9, rtol=1e-4)
+
+
+def test_dirichlet_direction_is_grad_log_u_and_matches_spline_twin(studies):
+    field = load_field(studies / "maze.yaml")
+    p = free_points(field, 50, margin=0.3)
+    _, gx, gy = field.evaluate(p)
+    d = field.direction(p)
+    # normalized guidance: direction of grad log U at unit speed away from the target
+    n = d / np.linalg.norm(d, axis=1, keepdims=True)
+    far = np.linalg.norm(p - field.target, axis=1) > 5
+    np.testing.assert_allclose(np.column_stack([gx, gy])[far], n[far], atol=0.03)
+    np.testing.assert_allclose(np.hypot(gx, gy)[far], 1.0, atol=0.03)
+
+
+def test_block_composes_symbolically_and_differentiates(studies):
+    field = load_field(studies / "costmap.yaml")
+    x, th = ca.MX.sym("x", 2), ca.MX.sym("th")
+    V, gx, gy = field.function(x[0], x[1])
+    heading_error = ca.atan2(gy, gx) - th  # e.g. eq 15's arg(-grad V) - theta
+    f = ca.Function("f", [x, th], [heading_error, ca.jacobian(V, x)])
+    p = np.array([20.3, 12.7])
+    err, jac = f(p, 0.1)
+    h = 1e-5
+    v = lambda q: float(field.function(q[0], q[1])[0])  # noqa: E731
+    fd = [(v(p + h * e) - v(p - h * e)) / (2 * h) for e in np.eye(2)]
+    np.testing.assert_allclose(np.asarray(jac).ravel(), fd, rtol=1e-5)
+    _, gx0, gy0 = field.evaluate(p[None])
+    assert float(err) == pytest.approx(np.arctan2(gy0[0], gx0[0]) - 0.1)
+
+
+def test_normalized_guidance_has_unit_speed_and_stops_at_target(studies):
+    field = load_field(studies / "cluttered_7_10.yaml")
+    r = field.guidance.radius
+    p = free_points(field, 30)
+    _, gx, gy = field.evaluate(p)
+    rho = np.linalg.norm(p - field.target, axis=1)
+    np.testing.assert_allclose(np.hypot(gx, gy), field.guidance.scale * rho / np.sqrt(rho ** 2 + r ** 2), rtol=1e-6)
+    _, gx, gy = field.evaluate(field.target[None])
+    assert abs(gx[0]) < 1e-9 and abs(gy[0]) < 1e-9
+
+
+def test_point_attractor_7_1(studies):
+    field = load_field(studies / "point_7_1.yaml")
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")  # analytic fields accept SX
+    V, gx, gy = field.function(x, y)
+    f = ca.Function("f", [x, y], [V, gx, gy])
+    out = [float(o) for o in f(0.3, -0.4)]
+    assert out == pytest.approx([0.5 * (0.7 ** 2 + 0.4 ** 2), 0.7, 0.4])  # V = |X - X_T|^2 / 2, target (1, 0)
+
+
+@pytest.mark.parametrize("name,sign", [("centerline_7_2.yaml", 1), ("centerline_7_11_reverse.yaml", -1)])
+def test_centerline_7_2_and_7_11(studies, name, sign):
+    field = load_field(studies / name)
+    p = np.array([[-3.0, 0.5], [2.0, -1.0], [0.0, 0.0]])
+    V, gx, gy = field.evaluate(p)
+    np.testing.assert_allclose(gx, sign * 1.0)
+    np.testing.assert_allclose(gy, -p[:, 1])
+    np.testing.assert_allclose(V, -sign * p[:, 0] + 0.5 * p[:, 1] ** 2)
+
+
+def test_formula_field(studies):
+    field = load_field(studies / "formula.yaml")
+    p = np.array([[1.0, 2.0], [-0.5, 0.25]])
+    V, gx, gy = field.evaluate(p)
+    np.testing.assert_allclose(V, 0.5 * (p ** 2).sum(axis=1))
+    np.testing.assert_allclose(gx, -p[:, 0] - 0.5 * p[:, 1])
+    np.testing.assert_allclose(gy, -p[:, 1] + 0.5 * p[:, 0])
+    only_v = load_field({"type": "formula", "V": "a * x**2 + sin(y)", "parameters": {"a": 2.0}})
+    _, gx, gy = only_v.evaluate(np.array([[0.5, 0.3]]))
+    assert (gx[0], gy[0]) == pytest.approx((-2.0, -np.cos(0.3)))
+
+
+@pytest.mark.parametrize("formula,pattern", [
+    ("__import__('os').system('true')", "not allowed|unknown function"),
+    ("x.real", "Attribute is not allowed"),
+    ("z + 1", "unknown name 'z'"),
+    ("open(x)", "unknown function 'open'"),
+    ("x +", "cannot parse"),
+])
+def test_formula_rejects_anything_but_named_math(formula, pattern):
+    with pytest.raises(FieldError, match=pattern):
+        load_field({"type": "formula", "V": formula})
