@@ -4,8 +4,12 @@
     lin.A, lin.state_labels, lin.methods                          # a control.StateSpace with names
     print(stability_report(lin, states=["robot.y", "robot.theta", "robot.v", "robot.omega"]))
 
-Native parts are linearized with exact CasADi Jacobians (``methods`` says "casadi"
-per block). ``inputs``/``outputs`` choose the analysis points: inputs and outputs
+A native system is flattened into one CasADi model (``cosim.fused.flatten``) and
+linearized with exact Jacobians. A system with FMU or other non-native blocks is
+linearized block by block and interconnected: CasADi Jacobians for native blocks,
+the FMU's directional derivatives where it provides them, central finite
+differences for stateless blocks otherwise; ``lin.methods`` says which, per block.
+``inputs``/``outputs`` choose the analysis points: inputs and outputs
 (or states) of the linearized model; for a System, any block input may be an
 analysis input (a perturbation added to the signal it receives) and any block
 output or state an analysis output.
@@ -30,6 +34,7 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import block_diag
 
+from cosim.blocks.base import RunInfo
 from cosim.model import Model
 
 
@@ -167,8 +172,6 @@ class _Part:
     """One block at the operating point: names, values, and its (A, B, C, D)."""
 
     def __init__(self, system: Any, name: str, params: Mapping[str, float]) -> None:
-        from cosim.blocks.base import RunInfo
-
         self.name, self.block = name, system.blocks[name]
         self.fresh: Any = None
         blk = self.block
@@ -203,13 +206,12 @@ class _Part:
                                          f"{self.states} but gives no directional derivatives: its state "
                                          "equations cannot be linearized")
             self.method = "fmu directional derivatives" if blk.provides_directional_derivatives else "finite differences"
-        self.info = RunInfo
 
     def at(self, x: np.ndarray, t: float) -> None:
         """Set the block's operating state (re-instantiating an FMU with those start values)."""
         self.x, self.t = np.asarray(x, dtype=float), t
         if self.fresh is self.block:
-            self.run = self.block.initialize(self.info(t0=t, stop_time=t + 1.0))
+            self.run = self.block.initialize(RunInfo(t0=t, stop_time=t + 1.0))
             names = self.block.continuous_state_names(self.run)
             if names:
                 raise LinearizationError(f"block {self.name!r} ({self.block.kind}) has continuous states {list(names)} "
@@ -218,7 +220,12 @@ class _Part:
             blk = self.block
             start = {**self._start, **dict(zip(self.states, self.x.tolist()))}
             fresh = type(blk)(blk.name, blk.archive, params=self._params, start=start, kind=blk.fmi_kind)
-            self.fresh, self.run = fresh, fresh.initialize(self.info(t0=t, stop_time=t + 1.0))
+            self.fresh, self.run = fresh, fresh.initialize(RunInfo(t0=t, stop_time=t + 1.0))
+
+    def close(self) -> None:
+        """Release an FMU instance made for the operating point."""
+        if self.fresh is not None and getattr(self, "run", None) is not None:
+            self.fresh.terminate(self.run)
 
     def outputs_at(self, u: Mapping[str, float]) -> dict[str, float]:
         if self.block.is_native:
@@ -262,21 +269,9 @@ class _Part:
         return np.zeros((0, 0)), np.zeros((0, nu)), np.zeros((ny, 0)), D
 
 
-def _linearize_blocks(system: Any, at: Mapping[str, float] | float | None, trajectory: Any,
-                      inputs: Sequence[str] | None, outputs: Sequence[str] | None,
-                      params: Mapping[str, float] | None) -> Linearization:
-    """Each block's Jacobians at the operating point, interconnected: u = K y + E w, y = C x + D u
-    gives y = (I - D K)^-1 (C x + D E w) and xdot = A x + B (K y + E w)."""
-    if system.loops:
-        raise LinearizationError(f"system {system.name!r}: {'; '.join(system.describe_loops())}: "
-                                 "assemble='blocks' does not solve algebraic loops")
-    params = dict(params or {})
-    parts = {n: _Part(system, n, params) for n in system.blocks}
-    states = [f"{n}.{s}" for n, p in parts.items() for s in p.states]
-    starts = {f"{n}.{s}": float(v) for n, p in parts.items() for s, v in zip(p.states, p.x0)}
-    starts.update({e: float(system.inputs[e].default or 0.0) for e in system.external})
-    point, time = _operating_point(system.name, starts, states, at, trajectory)
-    t = 0.0 if time is None else time
+def _evaluate(system: Any, parts: Mapping[str, "_Part"], point: Mapping[str, float], t: float
+              ) -> tuple[dict[str, tuple[np.ndarray, ...]], np.ndarray]:
+    """Each block's Jacobians and state derivative at the operating point (outputs in schedule order)."""
     for n, p in parts.items():
         p.at(np.array([point[f"{n}.{s}"] for s in p.states]), t)
     outs: dict[str, dict[str, float]] = {}
@@ -295,8 +290,30 @@ def _linearize_blocks(system: Any, at: Mapping[str, float] | float | None, traje
         outs[b] = {**outs.get(b, {}), **{o: y[o] for _, o in call.nodes}}
     values = {b: inputs_of(b) for b in system.blocks}
     mats = {n: p.jacobians(values[n]) for n, p in parts.items()}
+    return mats, np.concatenate([p.xdot(values[n]) for n, p in parts.items()])
+
+
+def _linearize_blocks(system: Any, at: Mapping[str, float] | float | None, trajectory: Any,
+                      inputs: Sequence[str] | None, outputs: Sequence[str] | None,
+                      params: Mapping[str, float] | None) -> Linearization:
+    """Each block's Jacobians at the operating point, interconnected: u = K y + E w, y = C x + D u
+    gives y = (I - D K)^-1 (C x + D E w) and xdot = A x + B (K y + E w)."""
+    if system.loops:
+        raise LinearizationError(f"system {system.name!r}: {'; '.join(system.describe_loops())}: "
+                                 "assemble='blocks' does not solve algebraic loops")
+    params = dict(params or {})
+    parts = {n: _Part(system, n, params) for n in system.blocks}
+    states = [f"{n}.{s}" for n, p in parts.items() for s in p.states]
+    starts = {f"{n}.{s}": float(v) for n, p in parts.items() for s, v in zip(p.states, p.x0)}
+    starts.update({e: float(system.inputs[e].default or 0.0) for e in system.external})
+    point, time = _operating_point(system.name, starts, states, at, trajectory)
+    t = 0.0 if time is None else time
+    try:
+        mats, xdot = _evaluate(system, parts, point, t)
+    finally:
+        for p in parts.values():
+            p.close()
     A, B, C, D = (block_diag(*[mats[n][k] for n in parts]) for k in range(4))
-    xdot = np.concatenate([p.xdot(values[n]) for n, p in parts.items()])
     yref = [(n, o) for n in parts for o in parts[n].outputs]
     uref = [(n, i) for n in parts for i in parts[n].inputs]
     K = np.zeros((len(uref), len(yref)))
