@@ -7,7 +7,7 @@
 #define N_EVENT_INDICATORS 1
 static const unsigned STATE_VR[] = {0, 2};
 static const unsigned DER_VR[] = {1, 3};
-#include "fmi2_template.h"
+#include "template.h"
 
 enum { H, DER_H, V, DER_V, G, E, V_MIN };
 
@@ -32,7 +32,7 @@ static int model_event(Model *m) {
         m->r[H] = 0.0;
         m->r[V] = -m->r[E] * m->r[V];
         m->i[0]++;
-        log_msg(m, fmi2OK, "logEvents", "bounce %d at t=%.12g", m->i[0], m->time);
+        log_msg(m, LOG_OK, "logEvents", "bounce %d at t=%.12g", m->i[0], m->time);
         if (m->r[V] < m->r[V_MIN]) {
             m->r[V] = 0.0;
             m->at_rest = 1;
@@ -46,7 +46,7 @@ static int model_step_event(Model *m) { return 0; }
 
 static int model_check(Model *m) {
     if (!(m->r[E] >= 0 && m->r[E] <= 1)) {
-        log_msg(m, fmi2Error, "logStatusError", "e must be in [0, 1], got %g", m->r[E]);
+        log_msg(m, LOG_ERROR, "logStatusError", "e must be in [0, 1], got %g", m->r[E]);
         return 1;
     }
     return 0;

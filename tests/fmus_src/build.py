@@ -1,7 +1,8 @@
 """Compile the C test FMUs in this folder with gcc and pack them into ``.fmu`` files.
 
 ``build_fmu("dahlquist", out_dir)`` compiles ``dahlquist.c`` against fmpy's bundled FMI 2
-headers and zips it with ``dahlquist.xml`` as its modelDescription.xml. ``build_casadi_fmu``
+headers and zips it with ``dahlquist.xml`` as its modelDescription.xml; the names in
+``FMI3_FMUS`` (``"dahlquist3"``) compile the same model with ``-DFMI3`` as FMI 3.0. ``build_casadi_fmu``
 exports a small CasADi DaeBuilder model as an FMI 3 ME FMU, working around CasADi 3.8 traps.
 """
 
@@ -16,25 +17,30 @@ import fmpy
 
 SRC = Path(__file__).resolve().parent
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
-C_FMUS = ("dahlquist", "bouncing_ball", "staircase", "feedthrough", "ddr")
+C_FMUS = ("dahlquist", "bouncing_ball", "staircase", "feedthrough", "ddr", "dahlquist3", "bouncing_ball3")
+FMI3_FMUS = {"dahlquist3": "dahlquist", "bouncing_ball3": "bouncing_ball"}  # FMU name -> model source
 
 
 def build_fmu(name: str, out_dir: Path) -> Path:
-    """Compile ``<name>.c`` into ``out_dir/<name>.fmu`` (FMI 2.0, this platform only)."""
+    """Compile ``name`` into ``out_dir/<name>.fmu`` (this platform only)."""
     out_dir = Path(out_dir)
-    lib = out_dir / f"{name}_build" / "binaries" / fmpy.platform / f"{name}{fmpy.sharedLibraryExtension}"
+    source = FMI3_FMUS.get(name, name)
+    fmi3 = name in FMI3_FMUS
+    platform = fmpy.platform_tuple if fmi3 else fmpy.platform
+    lib = out_dir / f"{name}_build" / "binaries" / platform / f"{name}{fmpy.sharedLibraryExtension}"
     lib.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run(
         ["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wno-unused-function", "-Wno-unused-parameter",
-         f"-I{FMI_HEADERS}", f"-I{SRC}", str(SRC / f"{name}.c"), "-o", str(lib), "-lm"],
+         *(["-DFMI3"] if fmi3 else []), f"-I{FMI_HEADERS}", f"-I{SRC}", str(SRC / f"{source}.c"),
+         "-o", str(lib), "-lm"],
         check=True, capture_output=True, text=True,
     )
     fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
         zf.write(SRC / f"{name}.xml", "modelDescription.xml")
-        zf.write(lib, f"binaries/{fmpy.platform}/{lib.name}")
-        zf.write(SRC / f"{name}.c", f"sources/{name}.c")
-        zf.write(SRC / "fmi2_template.h", "sources/fmi2_template.h")
+        zf.write(lib, f"binaries/{platform}/{lib.name}")
+        for header in ("template.h", "fmi3_template.h" if fmi3 else "fmi2_template.h", f"{source}.c"):
+            zf.write(SRC / header, f"sources/{header}")
     return fmu
 
 

@@ -10,7 +10,7 @@
 #define X_LIMIT 1e6
 static const unsigned STATE_VR[] = {0};
 static const unsigned DER_VR[] = {1};
-#include "fmi2_template.h"
+#include "template.h"
 
 enum { X, DER_X, K, U };
 
@@ -34,7 +34,7 @@ static int model_step_event(Model *m) { return 0; }
 
 static int model_check(Model *m) {
     if (m->i[0] < 1) {
-        log_msg(m, fmi2Error, "logStatusError", "nsub must be >= 1, got %d", m->i[0]);
+        log_msg(m, LOG_ERROR, "logStatusError", "nsub must be >= 1, got %d", m->i[0]);
         return 1;
     }
     return 0;

@@ -10,7 +10,7 @@
 #define NSUB_VR 0
 static const unsigned STATE_VR[] = {0, 1, 2};
 static const unsigned DER_VR[] = {3, 4, 5};
-#include "fmi2_template.h"
+#include "template.h"
 
 enum { X, Y, THETA, DER_X, DER_Y, DER_THETA, WR, WL, R, W };
 
@@ -35,7 +35,7 @@ static int model_step_event(Model *m) { return 0; }
 
 static int model_check(Model *m) {
     if (!(m->r[W] > 0)) {
-        log_msg(m, fmi2Error, "logStatusError", "W must be > 0, got %g", m->r[W]);
+        log_msg(m, LOG_ERROR, "logStatusError", "W must be > 0, got %g", m->r[W]);
         return 1;
     }
     return 0;

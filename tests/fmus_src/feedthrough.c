@@ -8,7 +8,7 @@
 #define N_EVENT_INDICATORS 0
 static const unsigned STATE_VR[] = {3};
 static const unsigned DER_VR[] = {4};
-#include "fmi2_template.h"
+#include "template.h"
 
 enum { U1, U2, Y, Z, DER_Z, GAIN, W };
 

@@ -23,6 +23,9 @@
 #include <string.h>
 #include "fmi2Functions.h"
 
+#define LOG_OK fmi2OK
+#define LOG_ERROR fmi2Error
+
 #ifndef X_LIMIT
 #define X_LIMIT 1e12
 #endif

@@ -8,7 +8,7 @@
 #define N_EVENT_INDICATORS 0
 static const unsigned STATE_VR[] = {0};
 static const unsigned DER_VR[] = {1};
-#include "fmi2_template.h"
+#include "template.h"
 
 enum { X, DER_X, Y, PERIOD, HEIGHT, T_STEP };
 enum { COUNT, STEP_EVENTS };
@@ -33,11 +33,11 @@ static void model_indicators(Model *m, double z[]) {}
 static int model_event(Model *m) {
     if (m->time >= (m->i[COUNT] + 1) * m->r[PERIOD] - 1e-10) {
         m->i[COUNT]++;
-        log_msg(m, fmi2OK, "logEvents", "time event %d at t=%.12g", m->i[COUNT], m->time);
+        log_msg(m, LOG_OK, "logEvents", "time event %d at t=%.12g", m->i[COUNT], m->time);
     }
     if (m->b[0] && m->i[STEP_EVENTS] == 0) {
         m->i[STEP_EVENTS] = 1;
-        log_msg(m, fmi2OK, "logEvents", "step event at t=%.12g", m->time);
+        log_msg(m, LOG_OK, "logEvents", "step event at t=%.12g", m->time);
     }
     m->next_event_defined = 1;
     m->next_event_time = (m->i[COUNT] + 1) * m->r[PERIOD];
@@ -54,7 +54,7 @@ static int model_step_event(Model *m) {
 
 static int model_check(Model *m) {
     if (!(m->r[PERIOD] > 0)) {
-        log_msg(m, fmi2Error, "logStatusError", "period must be > 0, got %g", m->r[PERIOD]);
+        log_msg(m, LOG_ERROR, "logStatusError", "period must be > 0, got %g", m->r[PERIOD]);
         return 1;
     }
     return 0;

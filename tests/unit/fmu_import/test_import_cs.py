@@ -28,10 +28,14 @@ def rk4_power(z: float, n: int) -> float:
     return (1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24) ** n
 
 
-def test_dahlquist_matches_fmpy_and_exact_solution(fmus):
-    block = FMUBlock("dq", fmus["dahlquist"], params={"k": -2.0, "nsub": 8}, start={"x": 1.5})
+DAHLQUIST = pytest.mark.parametrize("fmu", ["dahlquist", "dahlquist3"])  # FMI 2.0 and FMI 3.0 builds
+
+
+@DAHLQUIST
+def test_dahlquist_matches_fmpy_and_exact_solution(fmus, fmu):
+    block = FMUBlock("dq", fmus[fmu], params={"k": -2.0, "nsub": 8}, start={"x": 1.5})
     ours, state = run(block, 0.01, 100)
-    ref = simulate_fmu(str(fmus["dahlquist"]), stop_time=1.0, output_interval=0.01, output=["x"],
+    ref = simulate_fmu(str(fmus[fmu]), stop_time=1.0, output_interval=0.01, output=["x"],
                        start_values={"k": -2.0, "nsub": 8, "x": 1.5})
     assert len(ref) == 101
     np.testing.assert_allclose(ours[:, 0], ref["x"], rtol=1e-14, atol=0)
@@ -40,8 +44,9 @@ def test_dahlquist_matches_fmpy_and_exact_solution(fmus):
     block.terminate(state)
 
 
-def test_ports_parameters_and_types(fmus):
-    block = FMUBlock("dq", fmus["dahlquist"], params={"label": "first", "nsub": 2}, inputs={"u": 0.5})
+@DAHLQUIST
+def test_ports_parameters_and_types(fmus, fmu):
+    block = FMUBlock("dq", fmus[fmu], params={"label": "first", "nsub": 2}, inputs={"u": 0.5})
     assert list(block.inputs) == ["u"] and block.inputs["u"].default == 0.5
     assert block.outputs["positive"].type is PortType.BOOLEAN and block.outputs["sign"].type is PortType.STRING
     assert block.parameters["nsub"].type is PortType.INTEGER and block.parameters["nsub"].value == 2
@@ -53,7 +58,7 @@ def test_ports_parameters_and_types(fmus):
     assert y == {"x": 1.0, "positive": True, "sign": "+"}
     assert isinstance(y["positive"], bool)
     inst = state.instance  # String parameter went in: read it back through the same buffers
-    vr, buf = inst.buffers("String", [0])
+    vr, buf = inst.buffers("String", [block.variables["label"].valueReference])
     inst.get("String", vr, buf)
     assert buf[0] == b"first"
     block.terminate(state)
@@ -106,8 +111,9 @@ def test_several_instances_are_independent(fmus):
         block.terminate(state)
 
 
-def test_get_set_state_round_trip_is_bit_for_bit(fmus):
-    block = FMUBlock("dq", fmus["dahlquist"], params={"k": -0.7})
+@DAHLQUIST
+def test_get_set_state_round_trip_is_bit_for_bit(fmus, fmu):
+    block = FMUBlock("dq", fmus[fmu], params={"k": -0.7})
     state = block.initialize(RunInfo(0, 2, 0.1))
     state = block.advance(0.0, 0.1, state, {"u": 0.3})
     snap = block.get_state(state)
@@ -131,20 +137,24 @@ def test_rollback_refused_without_capability(fmus):
     block.terminate(state)
 
 
-def test_bad_status_names_block_function_and_time(fmus):
-    block = FMUBlock("blowup", fmus["dahlquist"], params={"k": 30.0})
+@DAHLQUIST
+def test_bad_status_names_block_function_and_time(fmus, fmu):
+    block = FMUBlock("blowup", fmus[fmu], params={"k": 30.0})
     state = block.initialize(RunInfo(0, 1, 0.1))
-    with pytest.raises(FMUError, match=r"FMU block 'blowup': fmi2DoStep returned Error at t=0.4: "
+    fmi = "fmi3" if fmu.endswith("3") else "fmi2"
+    with pytest.raises(FMUError, match=rf"FMU block 'blowup': {fmi}DoStep returned Error at t=0.4: "
                                        r"state 0 left \[-1e\+06, 1e\+06\]"):
         for i in range(10):
             state = block.advance(0.1 * i, 0.1, state, {"u": 0.0})
     block.terminate(state)
 
 
-def test_initialization_error_and_log_messages(fmus):
+@DAHLQUIST
+def test_initialization_error_and_log_messages(fmus, fmu):
     seen: list[LogMessage] = []
-    block = FMUBlock("bad", fmus["dahlquist"], params={"nsub": 0})
-    with pytest.raises(FMUError, match=r"'bad': fmi2ExitInitializationMode returned Error at t=0: "
+    block = FMUBlock("bad", fmus[fmu], params={"nsub": 0})
+    fmi = "fmi3" if fmu.endswith("3") else "fmi2"
+    with pytest.raises(FMUError, match=rf"'bad': {fmi}ExitInitializationMode returned Error at t=0: "
                                        r"nsub must be >= 1, got 0"):
         block.initialize(RunInfo(0, 1, 0.1, log=seen.append))
     assert seen == [LogMessage(0.0, "bad", "logStatusError", "nsub must be >= 1, got 0")]

@@ -31,19 +31,20 @@ def simulate(block: FMUBlock, h: float, n: int, names: list[str], inputs=None):
     return np.array(rows, dtype=float), state
 
 
-@pytest.mark.parametrize("integrator", ["rk4", "solve_ivp"])
-def test_bouncing_ball_bounce_times(fmus, integrator):
-    block = FMUBlock("ball", fmus["bouncing_ball"], integrator=integrator, rtol=1e-10, logging=True)
+@pytest.mark.parametrize("fmu, integrator", [("bouncing_ball", "rk4"), ("bouncing_ball", "solve_ivp"),
+                                             ("bouncing_ball3", "rk4")])
+def test_bouncing_ball_bounce_times(fmus, fmu, integrator):
+    block = FMUBlock("ball", fmus[fmu], integrator=integrator, rtol=1e-10, logging=True)
     ours, state = simulate(block, 0.01, 200, ["h", "bounces"])
     events = [t for t, kind in state.me.events]
     assert [kind for _, kind in state.me.events] == ["state"] * 4
-    ref = simulate_fmu(str(fmus["bouncing_ball"]), stop_time=2.0, output_interval=0.01, relative_tolerance=1e-12,
+    ref = simulate_fmu(str(fmus[fmu]), stop_time=2.0, output_interval=0.01, relative_tolerance=1e-12,
                        output=["h", "bounces"])
     ref_times = ref["time"][np.flatnonzero(np.diff(ref["bounces"])) + 1]
     tol = 1e-11 if integrator == "rk4" else 1e-8  # RK4 is exact on the ball's parabolas
     np.testing.assert_allclose(events, ref_times, atol=max(tol, 1e-10))
     np.testing.assert_allclose(events, bounce_times(4), atol=tol)
-    grid = simulate_fmu(str(fmus["bouncing_ball"]), stop_time=2.0, output_interval=0.01, relative_tolerance=1e-12,
+    grid = simulate_fmu(str(fmus[fmu]), stop_time=2.0, output_interval=0.01, relative_tolerance=1e-12,
                         output=["h", "bounces"], record_events=False)
     np.testing.assert_array_equal(ours[:, 1], grid["bounces"])
     np.testing.assert_allclose(ours[:, 0], grid["h"], atol=1e-9 if integrator == "rk4" else 1e-7)
@@ -85,8 +86,9 @@ def test_time_event_inside_a_long_communication_step(fmus):
     block.terminate(state)
 
 
-def test_me_state_round_trip_across_an_event(fmus):
-    block = FMUBlock("ball", fmus["bouncing_ball"])
+@pytest.mark.parametrize("fmu", ["bouncing_ball", "bouncing_ball3"])
+def test_me_state_round_trip_across_an_event(fmus, fmu):
+    block = FMUBlock("ball", fmus[fmu])
     state = block.initialize(RunInfo(0.0, 2.0, 0.05))
     for i in range(6):
         state = block.advance(0.05 * i, 0.05, state, {})
