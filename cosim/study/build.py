@@ -261,8 +261,15 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
     return Built(system, cfg, sources, relative, columns)
 
 
-def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields: Mapping[str, Any]) -> None:
-    """Check the names used by metrics, checks and outputs against the built systems."""
+def stop_time(config: StudyConfig, quick: bool) -> float:
+    """The stop time of a run of ``config`` (``quick``: ``simulation.quick.stop_time`` if given)."""
+    sim = config.simulation
+    return sim.quick.stop_time if quick and sim.quick is not None else sim.stop_time
+
+
+def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields: Mapping[str, Any],
+                        quick: bool = False) -> None:
+    """Check the names and times used by metrics, checks and outputs against the built systems."""
     cfg = loaded.config
     variants = cfg.variant_names()
 
@@ -277,6 +284,12 @@ def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields:
         if m.variant not in variants:
             raise loaded.error(path + ("variant",), f"unknown variant {m.variant!r}{_hint(m.variant, variants)}")
         cols = built[m.variant].columns
+        end = stop_time(built[m.variant].config, quick)
+        for key in ("after", "by", "until"):
+            when = getattr(m, key, None)
+            if when is not None and when > end:
+                raise loaded.error(path + (key,), f"{key} = {when:g} is after the run's end ({end:g} s"
+                                   f"{', quick' if quick else ''}, variant {m.variant!r})")
         blocks = sorted({c.split(".", 1)[0] for c in cols if "." in c})
         for key in ("signal", "function"):
             if hasattr(m, key):

@@ -27,7 +27,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from cosim.study import schema as S
-from cosim.study.build import Built, build_fields, build_system, effective_config, validate_references
+from cosim.study.build import Built, build_fields, build_system, effective_config, stop_time, validate_references
 from cosim.study.checks import CheckResult, Run, evaluate, measure
 from cosim.study.plots import write_plots
 from cosim.study.schema import LoadedStudy, load_study
@@ -69,18 +69,18 @@ class PlannerPaths:
         return self._paths[key][1]
 
 
-def _settings(sim: S.SimulationSpec, quick: bool) -> Any:
+def _settings(config: S.StudyConfig, quick: bool) -> Any:
     from cosim.simulate import Settings
 
-    stop = sim.quick.stop_time if quick and sim.quick is not None else sim.stop_time
-    return Settings(stop_time=stop, step=sim.step, algorithm=sim.master, fused=sim.fused, substeps=sim.substeps,
+    sim = config.simulation
+    return Settings(stop_time=stop_time(config, quick), step=sim.step, algorithm=sim.master, fused=sim.fused, substeps=sim.substeps,
                     rtol=sim.tolerance)
 
 
 def _simulate(built: Built, quick: bool) -> tuple[pd.DataFrame, str | None]:
     from cosim.simulate import simulate
 
-    result = simulate(built.system, _settings(built.config.simulation, quick))
+    result = simulate(built.system, _settings(built.config, quick))
     return result.frame, result.stopped
 
 
@@ -99,7 +99,7 @@ def _robot_field(cfg: S.StudyConfig, built: Built, robot: str, fields: dict[str,
     return next(iter(fields.values()), None)
 
 
-def prepare(loaded: LoadedStudy) -> tuple[dict[str, Built], dict[str, dict[str, Any]]]:
+def prepare(loaded: LoadedStudy, quick: bool = False) -> tuple[dict[str, Built], dict[str, dict[str, Any]]]:
     """Load the fields and build (so validate) every variant, with placeholder limits for
     relative saturations; returns the built variants and each variant's fields."""
     built, fields, cache = {}, {}, {}
@@ -108,7 +108,7 @@ def prepare(loaded: LoadedStudy) -> tuple[dict[str, Built], dict[str, dict[str, 
         cfg = effective_config(loaded, v)
         rel = {n: 1.0 for n, s in cfg.signals.items() if isinstance(s, S.SaturationSpec) and s.relative is not None}
         built[v] = build_system(loaded, v, fields[v], limits=rel)
-    validate_references(loaded, built, fields["base"])
+    validate_references(loaded, built, fields["base"], quick)
     return built, fields
 
 
@@ -118,7 +118,7 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
     Raises :class:`cosim.study.loader.StudyError` on invalid input, before anything is written."""
     loaded = study if isinstance(study, LoadedStudy) else load_study(study)
     cfg = loaded.config
-    built, fields = prepare(loaded)
+    built, fields = prepare(loaded, quick)
     planner = PlannerPaths()
     runs: dict[str, Run] = {}
     notes: dict[str, Any] = {}
@@ -154,7 +154,9 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}-"))
     try:
-        frames = {v: r.frame for v, r in outcome.runs.items()}
+        base_fields = outcome.runs["base"].fields
+        frames = {v: r.frame for v, r in outcome.runs.items()  # variants over the same fields
+                  if all(r.fields.get(k) is f for k, f in base_fields.items())}
         for v, run in outcome.runs.items():
             where = tmp if v == "base" else tmp / v
             where.mkdir(exist_ok=True)

@@ -11,7 +11,7 @@ description: >
   environment.
   Claims: the robot's path almost coincides with the HPF path and never enters an
   obstacle; with C = 0.002 it still reaches the target along nearly the same path; the
-  second environment also works. "Almost identical" is checked as delta_m <= 0.5 m (1 %
+  second environment also works (its path is longer: that run lasts 140 s). "Almost identical" is checked as delta_m <= 0.5 m (1 %
   of the workspace).
 
 field: ../fields/cluttered_7_10.yaml
@@ -55,6 +55,7 @@ variants:
     description: "the second, more complex environment (figure 58)"
     fields:
       field: ../fields/cluttered_7_10_complex.yaml
+    simulation: {stop_time: 140.0, quick: {stop_time: 130.0}}
 
 metrics:
   peak_torque: {type: extreme, kind: max, signal: "max(abs(controller.T_R), abs(controller.T_L))"}

@@ -1,0 +1,157 @@
+"""Each measurement on synthetic data against an independent computation, with a failing case."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cosim.study import checks as C
+from cosim.study import schema as S
+from cosim.study.expressions import Expression, ExpressionError
+
+
+def _frame(t, **cols) -> pd.DataFrame:
+    return pd.DataFrame({"time": t, **{k.replace("__", "."): v for k, v in cols.items()}})
+
+
+T = np.linspace(0.0, 10.0, 1001)
+
+
+def _check(measure: dict, lo=None, hi=None, **runs) -> C.CheckResult:
+    spec = S.CheckSpec.model_validate({"name": "c", "measure": measure, "min": lo, "max": hi})
+    return C.evaluate(spec, {k: C.Run(v) for k, v in runs.items()}, {})
+
+
+def test_expression_evaluates_like_numpy():
+    f = _frame(T, robot__x=np.cos(T), robot__y=np.sin(T))
+    got = Expression.parse("hypot(robot.x - 1, robot.y) * 2 + atan2(robot.y, robot.x) ** 2 - pi").evaluate(f)
+    want = np.hypot(np.cos(T) - 1, np.sin(T)) * 2 + np.arctan2(np.sin(T), np.cos(T)) ** 2 - np.pi
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("text", ["robot.x if 1 else 2", "[robot.x]", "robot.x.y(1)", "open('f')", "x + 1",
+                                  "robot.x < 1", "lambda: 0", "'a'"])
+def test_expression_rejects_code(text):
+    with pytest.raises(ExpressionError):
+        Expression.parse(text)
+
+
+def test_final_distance():
+    x, y = 1 - np.exp(-T), np.exp(-T) * 0.5
+    f = _frame(T, robot__x=x, robot__y=y)
+    d = math.hypot(x[T >= 5][0] - 1, y[T >= 5][0])  # monotone approach: largest at the window start
+    assert C.final_distance(f, "robot", (1.0, 0.0), by=5.0) == pytest.approx(d)
+    assert _check({"type": "final_distance", "position": "robot", "point": [1, 0], "by": 5}, hi=0.01, base=f).passed
+    assert not _check({"type": "final_distance", "position": "robot", "point": [1, 0], "by": 2}, hi=0.01,
+                      base=f).passed
+
+
+def test_band_and_extreme():
+    f = _frame(T, robot__y=np.exp(-T) * np.cos(3 * T))
+    want = np.max(np.abs(np.exp(-T) * np.cos(3 * T))[T >= 4])
+    r = _check({"type": "band", "signal": "robot.y", "after": 4}, hi=0.02, base=f)
+    assert r.measured == pytest.approx(want) and r.passed
+    assert not _check({"type": "band", "signal": "robot.y", "after": 1}, hi=0.02, base=f).passed
+    r = _check({"type": "extreme", "signal": "robot.y", "kind": "min", "until": 2}, hi=0, base=f)
+    assert r.measured == pytest.approx(np.min((np.exp(-T) * np.cos(3 * T))[T <= 2]))
+    with pytest.raises(ValueError, match="no samples"):
+        _check({"type": "band", "signal": "robot.y", "after": 11}, hi=1, base=f)
+
+
+def test_settling_time():
+    y = np.exp(-T)
+    ts = C.settling_time(T, y, 0.0, 0.05)
+    assert ts == pytest.approx(-math.log(0.05), abs=0.011)
+    assert C.settling_time(T, np.ones_like(T), 0.0, 0.05) == math.inf
+    assert not C.passes(math.inf, None, 5.0)
+
+
+def test_overshoot_present_and_absent():
+    under = 1 - np.exp(-T) * np.cos(2 * T)  # crosses 1 and comes back (figure 17)
+    over = 1 - np.exp(-T)  # figure 20
+    assert C.overshoot(under, 1.0) == pytest.approx(np.max(under - 1))
+    assert C.overshoot(under, 1.0) > 0.1
+    assert C.overshoot(over, 1.0) == 0.0
+    falling = -under  # from above: excursion is below the target
+    assert C.overshoot(falling + 2, 1.0) == pytest.approx(np.max(1 - (falling + 2)))
+
+
+def test_sign_time_backing():
+    v = np.where(T < 2, -0.5, 1.0)
+    assert C.sign_time(T, v, "negative") == pytest.approx(2.0, abs=0.011)
+    assert C.sign_time(T, np.abs(v), "negative") == 0.0
+    assert not _check({"type": "sign_time", "signal": "robot.v", "sign": "negative"}, lo=0.1,
+                      base=_frame(T, robot__v=np.abs(v))).passed
+
+
+def test_polyline_distance_matches_brute_force():
+    rng = np.random.default_rng(1)
+    path = np.cumsum(rng.normal(size=(200, 2)), axis=0)
+    pts = rng.normal(size=(300, 2)) * 8
+    a, ab = path[:-1], np.diff(path, axis=0)
+    u = np.clip(np.einsum("pkd,kd->pk", pts[:, None] - a, ab) / np.sum(ab * ab, 1), 0, 1)
+    brute = np.sqrt(np.min(np.sum((pts[:, None] - (a + u[..., None] * ab)) ** 2, axis=2), axis=1))
+    np.testing.assert_allclose(C.polyline_distance(pts, path), brute, atol=1e-12)
+
+
+def test_path_deviation():
+    planner = np.column_stack([np.linspace(0, 10, 50), np.zeros(50)])
+    robot = np.column_stack([T, 0.3 * np.sin(T)])
+    assert C.path_deviation(robot, planner) == pytest.approx(0.3, abs=1e-4)
+    f = _frame(T, robot__x=robot[:, 0], robot__y=robot[:, 1])
+    run = C.Run(f, {"field": object()}, planner=lambda fld, start, length: planner)
+    spec = S.CheckSpec.model_validate({"name": "d", "measure": {"type": "path_deviation", "robot": "robot"}, "max": 0.1})
+    assert not C.evaluate(spec, {"base": run}, {}).passed
+
+
+def test_min_distance():
+    f = _frame(T, a__x=T - 5, a__y=np.zeros_like(T), b__x=5 - T, b__y=np.full_like(T, 0.5))
+    assert C.min_distance(f, "a", "b") == pytest.approx(0.5)
+    assert not _check({"type": "min_distance", "between": ["a", "b"]}, lo=1.0, base=f).passed
+
+
+class _Box:
+    """A workspace with one obstacle [2, 3] x [-1, 1] and a gamma map bright for y > 0."""
+
+    extent = (0.0, 10.0, -5.0, 5.0)
+    nx, ny, hx, hy = 100, 100, 0.1, 0.1
+    gamma = np.repeat((np.arange(100) >= 50).astype(float)[:, None], 100, axis=1)
+
+    def inside_obstacle(self, p):
+        p = np.atleast_2d(p)
+        return (p[:, 0] >= 2) & (p[:, 0] <= 3) & (np.abs(p[:, 1]) <= 1)
+
+
+def test_obstacle_samples():
+    through = np.column_stack([T, np.zeros_like(T)])
+    around = np.column_stack([T, np.full_like(T, 2.0)])
+    ws = _Box()
+    assert C.obstacle_samples(through, ws) == int(np.sum((T >= 2) & (T <= 3)))
+    assert C.obstacle_samples(around, ws) == 0
+
+
+def test_path_fitness_gain():
+    ws = _Box()
+    up = np.array([[0.0, -4.0], [0.0, 4.0], [10.0, 4.0], [10.0, -4.0]])  # mostly through bright cells
+    low = np.array([[0.0, -4.0], [10.0, -4.0]])
+    assert C.path_fitness_gain(up, ws, (10.0, -4.0)) > 0.5
+    assert C.path_fitness_gain(low, ws, (10.0, -4.0)) == pytest.approx(0.0)
+
+
+def test_lyapunov_increase():
+    assert C.lyapunov_increase(np.exp(-T)) == 0.0
+    bump = np.exp(-T) + 0.2 * np.exp(-((T - 5) ** 2))
+    assert C.lyapunov_increase(bump) == pytest.approx(np.max(bump - np.minimum.accumulate(bump)))
+    assert C.lyapunov_increase(bump) > 0.1
+
+
+def test_ratio_and_bounds():
+    spec = S.CheckSpec.model_validate({"name": "r", "measure": {"type": "ratio", "metric": "ts", "numerator": "a",
+                                                                 "denominator": "b"}, "min": 2.5})
+    assert C.evaluate(spec, {}, {"a": {"ts": 9.0}, "b": {"ts": 3.0}}).passed
+    assert not C.evaluate(spec, {}, {"a": {"ts": 6.0}, "b": {"ts": 3.0}}).passed
+    assert not C.passes(math.nan, 0.0, 1.0)
+    assert C.bound_text(1.0, 2.0) == "[1, 2]" and C.bound_text(None, 2.0) == "<= 2"

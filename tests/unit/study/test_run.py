@@ -1,0 +1,100 @@
+"""Running studies: files written atomically, summary contents, exit codes, signals, eq 58."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cosim.cli import main
+from cosim.study import run as run_module
+from cosim.study.run import run_study
+from cosim.study.schema import load_study
+
+
+def test_run_writes_results_summary_and_plots(study_file, tmp_path):
+    out = tmp_path / "out"
+    outcome = run_study(study_file, out)
+    assert outcome.passed and outcome.out_dir == out
+    frame = pd.read_parquet(out / "results.parquet")
+    assert frame.columns[0] == "time" and {"robot.x", "controller.phi", "guidance.gx"} <= set(frame.columns)
+    csv = pd.read_csv(out / "results.csv")
+    np.testing.assert_allclose(csv["robot.y"], frame["robot.y"])
+    assert frame["time"].iloc[-1] == pytest.approx(2.0)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["study"] == "tiny" and summary["checks"][0]["name"] == "y shrinks"
+    assert summary["checks"][0]["measured"] == pytest.approx(np.abs(frame["robot.y"][frame["time"] >= 1.5]).max())
+    assert summary["checks"][0]["bound"] == "<= 0.5" and summary["checks"][0]["passed"] is True
+    assert {"trajectory.png", "position.png", "motion.png", "controls.png"} <= {p.name for p in out.iterdir()}
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_quick_uses_the_shorter_stop_time(study_file):
+    outcome = run_study(study_file, None, quick=True)
+    assert outcome.runs["base"].frame["time"].iloc[-1] == pytest.approx(1.6)
+
+
+def test_cli_exit_codes(study_file, tmp_path, capsys):
+    assert main(["run", str(study_file), "--out", str(tmp_path / "ok")]) == 0
+    assert "y shrinks" in capsys.readouterr().out
+    failing = tmp_path / "failing.yaml"
+    failing.write_text(study_file.read_text().replace("max: 0.5", "max: 1.0e-9"))
+    assert main(["run", str(failing), "--out", str(tmp_path / "fail")]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    assert (tmp_path / "fail" / "summary.json").exists()
+
+
+def test_invalid_input_exits_2_and_writes_nothing(study_file, tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(study_file.read_text().replace("robot.theta -> controller.theta", "robot.thta -> controller.theta"))
+    out = tmp_path / "never"
+    assert main(["run", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "connections[4]" in err and "did you mean 'theta'" in err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "tiny.yaml"]
+
+
+def test_interrupted_run_leaves_no_half_written_dir(study_file, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "old.txt").write_text("previous run")
+
+    def boom(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_module, "write_plots", boom)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study_file, out)
+    assert [p.name for p in out.iterdir()] == ["old.txt"]  # the previous DIR is untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "tiny.yaml"]  # no temporary folder left
+
+
+def test_signals_chain_in_order_and_parameter_error(study_text):
+    text = study_text + (
+        "signals:\n"
+        "  noise: {type: uniform_noise, low: -0.2, high: 0.2, seed: 1, at: [robot.omega_h, robot.phi]}\n"
+        "  sat: {type: saturation, lower: -0.5, upper: 0.5, at: [robot.omega_h, robot.phi]}\n"
+        "  err: {type: parameter_error, block: controller, parameters: {L: 0.5}}\n")
+    outcome = run_study(load_study(text, source="s.yaml"), None)
+    f = outcome.runs["base"].frame
+    # controller -> noise -> saturation -> robot (noise first, as in paper 7.3)
+    raw = f["controller.omega_h"].to_numpy()
+    noisy = f["noise.y_omega_h"].to_numpy()
+    assert np.all(np.abs(noisy - raw) <= 0.2) and np.std(noisy - raw) > 0.05
+    np.testing.assert_allclose(f["sat.y_omega_h"], np.clip(noisy, -0.5, 0.5))
+    assert f["sat.y_omega_h"].max() <= 0.5 and raw.max() > 0.9
+    built = run_module.prepare(load_study(text, source="s.yaml"))[0]["base"]
+    assert built.system.blocks["controller"].parameters["L"].value == 0.5
+    assert built.system.blocks["robot"].parameters["L"].value == 1.0
+
+
+def test_relative_saturation_uses_the_unsaturated_peak(study_text):
+    text = study_text + "signals:\n  sat: {type: saturation, relative: 0.25, at: [robot.omega_h]}\n"
+    outcome = run_study(load_study(text, source="s.yaml"), None)
+    reference = run_study(load_study(study_text, source="s.yaml"), None).runs["base"].frame
+    peak = np.abs(reference["controller.omega_h"]).max()
+    note = outcome.notes["base"]["sat"]
+    assert note["unsaturated_peak"] == pytest.approx(peak) and note["limit"] == pytest.approx(0.25 * peak)  # eq 58
+    assert outcome.runs["base"].frame["sat.y_omega_h"].abs().max() == pytest.approx(0.25 * peak)

@@ -1,0 +1,168 @@
+"""Study validation: every error names the file, the line and the key path, with near misses."""
+
+from __future__ import annotations
+
+import pytest
+
+from cosim.study.build import build_system, build_fields
+from cosim.study.run import prepare
+from cosim.study.schema import load_study
+from cosim.study.loader import StudyError
+
+
+def _error(text: str, build: bool = False) -> StudyError:
+    with pytest.raises(StudyError) as info:
+        loaded = load_study(text, source="s.yaml")
+        if build:
+            prepare(loaded)
+    return info.value
+
+
+def _line(text: str, needle: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
+
+
+def test_valid_study_loads(study_text):
+    loaded = load_study(study_text, source="s.yaml")
+    assert loaded.config.blocks["controller"].parameters == {"K1": 1.0, "K2": 4.0}
+    assert loaded.config.variant_names() == ["base"]
+
+
+def test_unknown_key_has_line_path_and_suggestion(study_text):
+    text = study_text.replace("    parameters: {K1", "    paramters: {K1")
+    err = _error(text)
+    assert err.source == "s.yaml" and err.line == _line(text, "paramters")
+    assert err.path == ("blocks", "controller", "paramters")
+    assert "did you mean 'parameters'" in str(err) and str(err).startswith(f"s.yaml:{err.line}: ")
+
+
+def test_wrong_type_names_the_value(study_text):
+    text = study_text.replace("step: 0.01", "step: fast")
+    err = _error(text)
+    assert err.line == _line(text, "step: fast") and err.path == ("simulation", "step") and "'fast'" in str(err)
+
+
+def test_unknown_check_type_suggests(study_text):
+    text = study_text.replace("type: band", "type: bnad")
+    err = _error(text)
+    assert err.path == ("checks", 0, "measure", "type") and "did you mean 'band'" in str(err)
+    assert err.line == _line(text, "type: bnad")
+
+
+def test_missing_key(study_text):
+    text = study_text.replace("  stop_time: 2.0\n", "")
+    err = _error(text)
+    assert "missing key 'stop_time'" in str(err) and err.path == ("simulation",)
+
+
+def test_duplicate_key_and_boolean_key(study_text):
+    err = _error(study_text + "name: again\n")
+    assert "duplicate key" in str(err) and err.line == study_text.count("\n") + 1
+    err = _error(study_text.replace("connections:", "on: 1\nconnections:"))
+    assert "quote it" in str(err)
+
+
+def test_invalid_yaml_has_line(study_text):
+    err = _error(study_text.replace("  - robot.y -> guidance.y", "  - [robot.y"))
+    assert err.line is not None and "invalid YAML" in str(err)
+
+
+def test_bad_expression_is_a_load_error(study_text):
+    text = study_text.replace("signal: robot.y,", "signal: \"__import__('os').system('true')\",")
+    err = _error(text)
+    assert err.path == ("checks", 0, "measure", "signal") and "is not allowed" in str(err)
+    err = _error(study_text.replace("signal: robot.y,", "signal: \"__import__('os')\","))
+    assert "unknown function '__import__'" in str(err)
+
+
+def test_unknown_variable_in_connection_suggests(study_text):
+    text = study_text.replace("robot.theta -> controller.theta", "robot.thta -> controller.theta")
+    err = _error(text, build=True)
+    assert err.path == ("connections", 4) and err.line == _line(text, "robot.thta")
+    assert "did you mean 'theta'" in str(err)
+
+
+def test_unknown_block_in_connection(study_text):
+    text = study_text.replace("guidance.gx -> controller.gx", "guidence.gx -> controller.gx")
+    err = _error(text, build=True)
+    assert "unknown block 'guidence'" in str(err) and "did you mean 'guidance'" in str(err)
+
+
+def test_unknown_model_and_parameter(study_text):
+    err = _error(study_text.replace("model: fsr_kinematic", "model: fsr_kinematik"), build=True)
+    assert err.path == ("blocks", "robot", "model") and "fsr_kinematic" in str(err)
+    text = study_text.replace("{K1: 1.0, K2: 4.0}", "{K1: 1.0, K3: 4.0}")
+    err = _error(text, build=True)
+    assert err.path == ("blocks", "controller", "parameters", "K3") and "known: K1, K2" in str(err)
+    assert err.line == _line(text, "K3")
+
+
+def test_unknown_signal_column_in_check(study_text):
+    text = study_text.replace("signal: robot.y,", "signal: robot.yy,")
+    err = _error(text, build=True)
+    assert err.path == ("checks", 0, "measure", "signal") and "did you mean 'robot.y'" in str(err)
+
+
+def test_unconnected_signal_target_and_double_connection(study_text):
+    text = study_text + "signals:\n  sat: {type: saturation, lower: -1, upper: 1, at: [robot.omega_hh]}\n"
+    err = _error(text, build=True)
+    assert err.path == ("signals", "sat", "at", 0) and "did you mean 'omega_h'" in str(err)
+    text = study_text.replace("  - robot.y -> guidance.y\n", "  - robot.y -> guidance.y\n  - robot.x -> guidance.y\n")
+    err = _error(text, build=True)
+    assert "already connected" in str(err) and err.path == ("connections", 2)
+
+
+def test_variant_errors(study_text):
+    text = study_text + "variants:\n  fast:\n    parameters: {controler.K1: 4}\n"
+    err = _error(text, build=True)
+    assert err.path == ("variants", "fast", "parameters", "controler.K1") and "did you mean 'controller'" in str(err)
+    text = study_text + "variants:\n  fast:\n    parameters: {controller.K9: 4}\n"
+    err = _error(text, build=True)
+    assert err.path == ("variants", "fast", "parameters", "controller.K9") and err.line == _line(text, "K9")
+    text = study_text.replace("after: 1.5}", "after: 1.5, variant: slow}")
+    err = _error(text, build=True)
+    assert "unknown variant 'slow'" in str(err)
+
+
+def test_ratio_needs_a_metric(study_text):
+    text = study_text + ("variants:\n  fast: {parameters: {controller.K1: 4}}\n"
+                         "metrics:\n  ts: {type: settling_time, signal: robot.y, tolerance: 0.1}\n")
+    text = text.replace("measure: {type: band, signal: robot.y, after: 1.5}",
+                        "measure: {type: ratio, metric: tss, numerator: fast, denominator: base}")
+    err = _error(text, build=True)
+    assert err.path == ("checks", 0, "measure", "metric") and "did you mean 'ts'" in str(err)
+
+
+def test_saturation_needs_consistent_limits(study_text):
+    text = study_text + "signals:\n  sat: {type: saturation, lower: 1, relative: 0.5, at: [robot.phi]}\n"
+    err = _error(text)
+    assert err.path == ("signals", "sat") and "either" in str(err)
+
+
+def test_field_errors_are_anchored(study_text):
+    err = _error(study_text.replace("  speed: 1.0\n", "  sped: 1.0\n"), build=True)
+    assert err.path == ("field",) and "sped" in str(err)
+
+
+def test_variant_overrides_apply(study_text):
+    text = study_text + ("signals:\n  noise: {type: uniform_noise, low: -0.1, high: 0.1, at: [robot.phi]}\n"
+                         "variants:\n  quiet:\n    parameters: {controller.K1: 2}\n    start: {robot.y: -2}\n"
+                         "    signals: {noise: null}\n")
+    loaded = load_study(text, source="s.yaml")
+    fields = build_fields(loaded)
+    quiet = build_system(loaded, "quiet", fields)
+    base = build_system(loaded, "base", fields)
+    assert "noise" in base.system.blocks and "noise" not in quiet.system.blocks
+    assert quiet.config.blocks["controller"].parameters["K1"] == 2
+    assert quiet.config.blocks["robot"].start == {"x": 0.0, "y": -2, "theta": 1.5707963267948966}
+    assert loaded.config.blocks["controller"].parameters["K1"] == 1.0  # the base is untouched
+
+
+def test_check_window_after_the_run_is_an_error(study_text):
+    text = study_text.replace("after: 1.5}", "after: 2.5}")
+    err = _error(text, build=True)
+    assert err.path == ("checks", 0, "measure", "after") and "after the run's end" in str(err)
+    loaded = load_study(study_text.replace("after: 1.5}", "after: 1.8}"), source="s.yaml")
+    prepare(loaded)  # fine for the full run (2 s) ...
+    with pytest.raises(StudyError, match="quick"):
+        prepare(loaded, quick=True)  # ... but not for the quick one (1.6 s)
