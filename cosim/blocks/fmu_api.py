@@ -125,10 +125,14 @@ class Fmi2(Instance):
         return _array(c_uint, vrs), (self._ctype[type_] * len(vrs))()
 
     def get(self, type_: str, vr: Any, values: Any) -> None:
-        self.check(f"fmi2Get{type_}", self._get[type_](self.c, vr, len(vr), values))
+        status = self._get[type_](self.c, vr, len(vr), values)
+        if status > 1:
+            self.check(f"fmi2Get{type_}", status)
 
     def set(self, type_: str, vr: Any, values: Any) -> None:
-        self.check(f"fmi2Set{type_}", self._set[type_](self.c, vr, len(vr), values))
+        status = self._set[type_](self.c, vr, len(vr), values)
+        if status > 1:
+            self.check(f"fmi2Set{type_}", status)
 
     # -- co-simulation ------------------------------------------------------------------
     def do_step(self, t: float, h: float) -> None:
@@ -244,10 +248,14 @@ class Fmi3(Instance):
         return _array(c_uint, vrs), (self._ctype[type_] * len(vrs))()
 
     def get(self, type_: str, vr: Any, values: Any) -> None:
-        self.check(f"fmi3Get{self._fname[type_]}", self._get[type_](self.c, vr, len(vr), values, len(values)))
+        status = self._get[type_](self.c, vr, len(vr), values, len(values))
+        if status > 1:
+            self.check(f"fmi3Get{self._fname[type_]}", status)
 
     def set(self, type_: str, vr: Any, values: Any) -> None:
-        self.check(f"fmi3Set{self._fname[type_]}", self._set[type_](self.c, vr, len(vr), values, len(values)))
+        status = self._set[type_](self.c, vr, len(vr), values, len(values))
+        if status > 1:
+            self.check(f"fmi3Set{self._fname[type_]}", status)
 
     def do_step(self, t: float, h: float) -> None:
         f = self._flags
