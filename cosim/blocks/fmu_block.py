@@ -248,21 +248,17 @@ class FMUBlock(Block):
 
     # -- run ----------------------------------------------------------------------------
     def initialize(self, info: RunInfo) -> FMURun:
-        holder: list[FMURun] = []
+        messages: list[LogMessage] = []
+        created: list[Instance] = []  # the instance, once open_instance returns (logs may come earlier)
 
         def on_message(category: str, text: str, status: int) -> None:
-            message = LogMessage(float(holder[0].instance.time if holder else info.t0), self.name, category, text)
+            message = LogMessage(float(created[0].time if created else info.t0), self.name, category, text)
             info.log(message)
-            if holder:
-                holder[0].messages.append(message)
-            else:
-                early.append(message)
+            messages.append(message)
 
-        early: list[LogMessage] = []
         inst = open_instance(self.archive, self.name, self.fmi_kind, on_message, self.logging)
-        run = FMURun(inst, self._groups(inst, list(self.inputs)), self._groups(inst, list(self.outputs)))
-        holder.append(run)
-        run.messages.extend(early)
+        created.append(inst)
+        run = FMURun(inst, self._groups(inst, list(self.inputs)), self._groups(inst, list(self.outputs)), messages)
         try:
             inst.setup(info.t0, info.stop_time, info.tolerance)
             self._set_values(inst, {k: v for k, v in self.values.items() if k not in self.inputs})
