@@ -29,9 +29,16 @@ def _unknown(solution: GridSolution) -> np.ndarray:
 
 
 def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None,
-                 backend: str = "multigrid") -> tuple[GridSolution, IncrementalInfo]:
+                 backend: str = "auto") -> tuple[GridSolution, IncrementalInfo]:
     """The solution with ``shape`` added, re-solved in its bounding box grown by ``margin`` cells
-    (default: the box's own size plus 4, on each side)."""
+    on each side (default: three times the obstacle's size plus 8).
+
+    An approximation: the box edge keeps the old values, and the change an obstacle makes
+    decays only slowly (log-like for an absorbing Dirichlet obstacle), so the error falls
+    with the margin; the default keeps it to a few percent of the change.  The local solve
+    of a Dirichlet field should stay direct ("auto" for small boxes): an iterative solve
+    to 1e-8 would lose the exponentially small values of 1 - V.
+    """
     if solution.spec.method == "directional":
         raise ValueError("incremental update is not available for method 'directional' (sigma depends on V globally)")
     t0 = time.perf_counter()
@@ -42,7 +49,7 @@ def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None
     if not changed.any():
         return solution, IncrementalInfo((0, 0, 0, 0), 0, time.perf_counter() - t0, 0.0)
     rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
-    pad = margin if margin is not None else max(rows[-1] - rows[0], cols[-1] - cols[0]) + 5
+    pad = margin if margin is not None else 3 * (max(rows[-1] - rows[0], cols[-1] - cols[0]) + 1) + 8
     ny, nx = problem.shape
     r0, r1 = max(0, rows[0] - pad), min(ny, rows[-1] + 1 + pad)
     c0, c1 = max(0, cols[0] - pad), min(nx, cols[-1] + 1 + pad)
