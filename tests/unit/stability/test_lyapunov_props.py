@@ -207,3 +207,43 @@ def test_prop2_fails_for_an_aligned_start_on_a_curved_field():
     assert dmax10 < dmax / 2  # it still shrinks with K2, as the proposition's conclusion says
     dmax_u, _ = _deviation(uniform_direction(0.3), (0.0, 0.0, 0.3), 1.0, 4.0)
     assert dmax_u < 1e-6  # uniform direction: the corollary holds
+
+
+def test_eq55_needs_the_controller_model_to_match_the_plant_sign_of_eq12():
+    """Eq 54 assumes Q_D(Q_D^-1(S)) = S. A plant whose omegadot has the opposite sign of the
+    controller's inverse (printed eq 12 against eq 8's convention; here plant I = -0.125) turns
+    eq 54's thetadot-dot into -(K2 dtheta - KD2 omega): eq 55 fails and the heading loop is unstable."""
+    from cosim.linearize import linearize
+    from cosim.stability import stability_report
+
+    field = uniform_direction(0.0)
+    m = closed_loop("ddr_dynamic", "sync_dynamic_ddr", field, robot_params={"I": -0.125})
+    lyap = ly.prop5(m, field, **dict(DYN, I=0.125))
+    s = np.array([0.0, 0.0, 0.3, 0.1, 1.0])
+    v, w, dth, I = 0.1, 1.0, -0.3, 0.125
+    flipped = -1.0 * v**2 * (2.0 + np.cos(dth)) - 2 * 4.0 * I * dth * w + 2.0 * I * w**2  # eq 53 with -eq 54
+    assert float(lyap.xidot(s, [], m.p0)) == pytest.approx(flipped, rel=1e-9)
+    assert flipped > 0 > eq55(2, 2, 1, 1, I, v, w, dth, 0.0)
+    line = closed_loop("ddr_dynamic", "sync_dynamic_ddr", centerline(), robot_params={"I": -0.125})
+    lin = linearize(line, at={"robot.v": 1 / 3})
+    assert stability_report(lin, states=["robot.y", "robot.theta", "robot.v", "robot.omega"]).max_real_part > 0.5
+
+
+def test_eq21_xdot_form_of_eta1_breaks_prop5_for_a_backing_robot():
+    """Eq 21 writes eta1 = 1 - Xdot . g / (|Xdot| |g|) = 1 - sign(v) cos(dtheta). For v < 0 and the
+    robot facing away from the field (cos = -1) damping vanishes and eq 55 gives
+    dXi/dt = + K1 M v^2 > 0, even for a uniform field with KD1 > K1. (Our controller uses the cos form.)"""
+    import casadi as ca
+
+    K1, K2, KD1, KD2, M, I = 1.0, 4.0, 2.0, 2.0, 1.0, 0.125
+    X = ca.SX.sym("X", 5)
+    x, y, th, v, w = ca.vertsplit(X)
+    gx, gy = 1.0, 0.0  # uniform field along +x: V = -x
+    dth = ca.atan2(gy * ca.cos(th) - gx * ca.sin(th), gx * ca.cos(th) + gy * ca.sin(th))
+    xd = ca.vertcat(v * ca.cos(th), v * ca.sin(th))
+    eta1 = 1 - ca.dot(xd, ca.vertcat(gx, gy)) / (ca.norm_2(xd) * 1.0)  # eq 21, Xdot form
+    f = ca.vertcat(xd, w, K1 * (1.0 - v) * ca.cos(dth) - KD1 * eta1 * v, K2 * dth - KD2 * w)  # eq 54
+    xi = K1 * M * (-x) + 0.5 * K2 * I * dth**2 + 0.5 * I * w**2 + 0.5 * M * v**2  # eq 51
+    xidot = ca.Function("xidot", [X], [ca.jtimes(xi, X, f)])
+    v0 = -0.8
+    assert float(xidot([0, 0, np.pi - 1e-9, v0, 0])) == pytest.approx(K1 * M * v0**2, rel=1e-6)
