@@ -2,8 +2,9 @@
 
 Builds every registered model and the analytic centerline field (paper 7.2) as
 ``<out>/fmi3_me/<name>.fmu`` and ``<out>/fmi2_cs/<name>.fmu``, and each study's
-closed loop under ``<studies>`` the same way (a study whose loop has noise or
-delays cannot be one FMU: it is listed as skipped, with the reason). Stale
+closed loop under ``<studies>`` the same way; a loop with noise is built as FMI 2
+CS only (its samples are a table held per step), one with delays or time tables
+cannot be one FMU: those are listed as skipped, with the reason. Stale
 .fmu files are removed and ``<out>/manifest.json`` records the SHA-256 of each
 FMU's modelDescription.xml and sources, so a rebuild that changes an FMU shows
 in ``git diff``. The .fmu files themselves are build products (not committed).
@@ -83,8 +84,12 @@ def build_all(out: Path, studies: Path, log: Callable[[str], None] = print) -> t
         model: Model = target.model
         for flavour, export in FLAVOURS.items():
             path = out / flavour / f"{model.name}.fmu"
+            extra = {"samples": target.samples} if target.samples is not None else {}
+            if extra and flavour == "fmi3_me":
+                log(f"skipped {label} ({flavour}): its noise is a per-step sample table, only FMI 2 CS holds it")
+                continue
             try:
-                export(model, path, target.experiment)
+                export(model, path, target.experiment, **extra)
             except ExportError as exc:
                 failures.append(f"{label} ({flavour})")
                 log(f"FAILED {label} ({flavour}): {exc}")

@@ -30,7 +30,11 @@ def run(args: argparse.Namespace) -> int:
     try:
         target = resolve(args.name)
         out = args.out or Path(f"{target.model.name}.fmu")
-        path = exporter(target.model, out, target.experiment)
+        if target.samples is not None and kind == "me":
+            raise ExportError(f"{args.name}: the loop has noise, held per step from a sample table; only the "
+                              "FMI 2 co-simulation FMU can do that (use --fmi 2 --kind cs)")
+        extra = {"samples": target.samples} if target.samples is not None else {}
+        path = exporter(target.model, out, target.experiment, **extra)
     except (ExportError, ValueError) as exc:
         print(f"cosim export: {exc}")
         return 2

@@ -8,6 +8,8 @@ parameter, get/set/serialize FMU state), the FMI 2 headers, a
 with the machine's C compiler. No Python is needed at run time.
 
 Value references: states, inputs, parameters, the other outputs, ``rk4_step``.
+With :class:`~cosim.export.loop.Samples` (a closed loop's noise), the last inputs
+of the model are local variables driven from the embedded sample table.
 """
 
 from __future__ import annotations
@@ -22,12 +24,14 @@ from importlib import resources
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from cosim.export.archive import content_token, guid, write_archive
 from cosim.export.compiler import FLAGS, compile_shared, fmi2_platform, platform_binary
-from cosim.export.description import (Experiment, check_exportable, check_generated_c, default_experiment,
+from cosim.export.description import (Experiment, ExportError, check_exportable, check_generated_c, default_experiment,
                                       identifier, real, to_bytes, unit_definitions)
 from cosim.export.headers import fmi_header_dir
+from cosim.export.loop import Samples
 from cosim.model import Model
 
 STEP_NAME = "rk4_step"
@@ -40,11 +44,19 @@ class Layout:
 
     names: tuple[str, ...]  # index == value reference
     model: Model
+    sampled: tuple[str, ...] = ()  # inputs driven by the sample table (the last ones)
 
     @classmethod
-    def of(cls, model: Model) -> "Layout":
+    def of(cls, model: Model, samples: Samples | None = None) -> "Layout":
+        sampled = samples.names if samples is not None else ()
+        if tuple(model.inputs[len(model.inputs) - len(sampled):]) != sampled:
+            raise ExportError(f"model {model.name!r}: the sampled channels {list(sampled)} must be its last inputs")
         extra = tuple(n for n in model.outputs if n not in model.states)
-        return cls((*model.states, *model.inputs, *model.params, *extra, STEP_NAME), model)
+        return cls((*model.states, *model.inputs, *model.params, *extra, STEP_NAME), model, sampled)
+
+    @property
+    def free_inputs(self) -> tuple[str, ...]:
+        return self.model.inputs[:len(self.model.inputs) - len(self.sampled)]
 
     @property
     def step_vr(self) -> int:
@@ -75,16 +87,18 @@ def casadi_functions(model: Model, ident: str) -> tuple[ca.Function, ca.Function
 
 
 def _render_wrapper(model: Model, layout: Layout, ident: str, funs: tuple[ca.Function, ...], token: str,
-                    substep: float) -> str:
+                    substep: float, samples: Samples | None) -> str:
     f, h, h_fwd = funs
-    starts = [substep if n == STEP_NAME else (0.0 if layout.calculated(n) else model.variables[n].start)
-              for n in layout.names]
+    starts = [_start(model, layout, n, substep, samples) for n in layout.names]
+    table = samples.table if samples is not None else np.zeros((1, 0))
     y_of_vr = [model.outputs.index(n) if n in model.outputs else -1 for n in layout.names]
     template = resources.files("cosim.export").joinpath("templates/fmi2_cs.c").read_text()
     return string.Template(template).substitute(
         MODEL_NAME=model.name, MODEL_IDENTIFIER=ident, MODEL_SOURCE=f"{ident}_model.c",
         MODEL_HEADER=f"{ident}_model.h", WRAPPER_SOURCE=f"{ident}.c", STEP_NAME=STEP_NAME, GUID=token,
         NX=len(model.states), NU=len(model.inputs), NP=len(model.params), NY=len(model.outputs),
+        NW=table.shape[1], N_ROWS=table.shape[0], SAMPLES=", ".join(map(real, table.ravel())) or "0.0",
+        SAMPLE_PERIOD=real(samples.period if samples else 1.0), SAMPLE_T0=real(samples.start_time if samples else 0.0),
         NV=len(layout.names), VR_STEP=layout.step_vr,
         SZ_ARG=max(g.sz_arg() for g in funs), SZ_RES=max(g.sz_res() for g in funs),
         SZ_IW=max(g.sz_iw() for g in funs), SZ_W=max(g.sz_w() for g in funs),
@@ -94,7 +108,15 @@ def _render_wrapper(model: Model, layout: Layout, ident: str, funs: tuple[ca.Fun
         F_NAME=f.name(), H_NAME=h.name(), H_FWD_NAME=h_fwd.name())
 
 
-def _scalar_variable(model: Model, layout: Layout, name: str, substep: float) -> ET.Element:
+def _start(model: Model, layout: Layout, name: str, substep: float, samples: Samples | None) -> float:
+    if name == STEP_NAME:
+        return substep
+    if name in layout.sampled:
+        return float(samples.table[0, samples.names.index(name)])
+    return 0.0 if layout.calculated(name) else model.variables[name].start
+
+
+def _scalar_variable(model: Model, layout: Layout, name: str, substep: float, samples: Samples | None) -> ET.Element:
     if name == STEP_NAME:
         sv = ET.Element("ScalarVariable", name=name, valueReference=str(layout.step_vr),
                         description="internal RK4 sub-step: each doStep takes ceil(h / rk4_step) equal sub-steps",
@@ -105,7 +127,9 @@ def _scalar_variable(model: Model, layout: Layout, name: str, substep: float) ->
     attrs = {"name": name, "valueReference": str(layout.vr(name))}
     if var.description:
         attrs["description"] = var.description
-    if var.causality == "state":
+    if name in layout.sampled:
+        attrs |= {"causality": "local", "variability": "discrete", "initial": "exact"}
+    elif var.causality == "state":
         attrs |= {"causality": "output" if name in model.outputs else "local", "variability": "continuous",
                   "initial": "exact"}
     elif var.causality == "parameter":
@@ -119,7 +143,7 @@ def _scalar_variable(model: Model, layout: Layout, name: str, substep: float) ->
     if var.unit:
         real_attrs["unit"] = var.unit
     if var.causality != "output":
-        real_attrs["start"] = real(var.start)
+        real_attrs["start"] = real(_start(model, layout, name, substep, samples))
     if var.min is not None:
         real_attrs["min"] = real(var.min)
     if var.max is not None:
@@ -129,9 +153,9 @@ def _scalar_variable(model: Model, layout: Layout, name: str, substep: float) ->
 
 
 def model_description(model: Model, ident: str, sources: list[str], token: str, experiment: Experiment,
-                      substep: float) -> ET.Element:
+                      substep: float, samples: Samples | None = None) -> ET.Element:
     """The FMI 2.0 modelDescription.xml of the CS FMU."""
-    layout = Layout.of(model)
+    layout = Layout.of(model, samples)
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=model.name, guid=token,
                       description=model.description, generationTool="hpf-cosim (cosim.export.fmi2_cs)",
                       variableNamingConvention="flat", numberOfEventIndicators="0")
@@ -150,11 +174,11 @@ def model_description(model: Model, ident: str, sources: list[str], token: str, 
     root.append(default_experiment(experiment))
     variables = ET.SubElement(root, "ModelVariables")
     for name in layout.names:
-        variables.append(_scalar_variable(model, layout, name, substep))
+        variables.append(_scalar_variable(model, layout, name, substep, samples))
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     for i, name in enumerate(model.outputs):
-        deps = [layout.vr(u) + 1 for j, u in enumerate(model.inputs) if model.feedthrough[i, j]]
+        deps = [layout.vr(u) + 1 for j, u in enumerate(layout.free_inputs) if model.feedthrough[i, j]]
         ET.SubElement(outputs, "Unknown", index=str(layout.vr(name) + 1), dependencies=" ".join(map(str, deps)))
     calculated = [n for n in model.outputs if layout.calculated(n)]
     if calculated:
@@ -189,17 +213,18 @@ def _build_doc(ident: str, sources: list[str]) -> bytes:
 
 
 def export_fmi2_cs(model: Model, path: str | os.PathLike, experiment: Experiment = Experiment(),
-                   substep: float | None = None) -> Path:
+                   substep: float | None = None, samples: Samples | None = None) -> Path:
     """Write ``model`` as a self-contained FMI 2.0 co-simulation FMU at ``path`` and return the path.
 
-    ``substep`` is the default of the ``rk4_step`` parameter (``experiment.step_size`` if None).
+    ``substep`` is the default of the ``rk4_step`` parameter (``experiment.step_size`` if None);
+    ``samples`` drives the model's last inputs from a table (a closed loop's noise).
     """
     check_exportable(model, reserved=(STEP_NAME,))
     substep = experiment.step_size if substep is None else float(substep)
     ident = identifier(model.name)
     funs = casadi_functions(model, ident)
     sources = [f"{ident}_model.c", f"{ident}.c"]
-    layout = Layout.of(model)
+    layout = Layout.of(model, samples)
     platform = fmi2_platform()
     with tempfile.TemporaryDirectory(prefix="cosim-fmi2-") as tmp:
         work = Path(tmp)
@@ -214,12 +239,14 @@ def export_fmi2_cs(model: Model, path: str | os.PathLike, experiment: Experiment
         entries = {f"sources/{p.name}": p.read_bytes() for p in sorted((work / "sources").iterdir())}
         entries["sources/buildDescription.xml"] = _build_description(ident, sources)
         entries["documentation/build.txt"] = _build_doc(ident, sources)
-        draft = {**entries, "sources/" + sources[1]: _render_wrapper(model, layout, ident, funs, "", substep).encode(),
-                 "modelDescription.xml": to_bytes(model_description(model, ident, sources, "", experiment, substep))}
+        draft = {**entries, "sources/" + sources[1]: _render_wrapper(model, layout, ident, funs, "", substep, samples).encode(),
+                 "modelDescription.xml": to_bytes(model_description(model, ident, sources, "", experiment, substep,
+                                                                    samples))}
         token = guid(content_token(draft))
-        entries[f"sources/{sources[1]}"] = _render_wrapper(model, layout, ident, funs, token, substep).encode()
+        entries[f"sources/{sources[1]}"] = _render_wrapper(model, layout, ident, funs, token, substep, samples).encode()
         (work / "sources" / sources[1]).write_bytes(entries[f"sources/{sources[1]}"])
         binary = platform_binary(platform, ident)
         entries[binary] = compile_shared(work, [f"sources/{s}" for s in sources], Path(binary).name)
-    entries["modelDescription.xml"] = to_bytes(model_description(model, ident, sources, token, experiment, substep))
+    entries["modelDescription.xml"] = to_bytes(model_description(model, ident, sources, token, experiment, substep,
+                                                                 samples))
     return write_archive(path, entries)

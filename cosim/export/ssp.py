@@ -7,21 +7,25 @@ Each block's FMU carries that block's parameter values and start values as its
 own start values, so a reader that ignores ParameterBindings (FMPy does) still
 runs the study's parameters; the same values are also bound in the SSD. Only
 connected inputs get connectors: an importer drives every input connector, and
-unconnected inputs keep their defaults as FMU start values.
+unconnected inputs keep their defaults as FMU start values. A noise block's FMU
+replays the study's pre-drawn samples (one row per communication step).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from cosim.export.archive import write_archive
 from cosim.export.description import Experiment, ExportError, real, to_bytes
 from cosim.export.fmi2_cs import export_fmi2_cs
+from cosim.export.loop import Samples
 from cosim.model import Model, Variable
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -36,18 +40,18 @@ def _q(tag: str) -> str:
     return f"{{{NS[prefix]}}}{name}"
 
 
-def block_model(block) -> Model:
-    """A native block (model, field, stateless signal) as a Model with the block's own values."""
+def block_model(block, experiment: Experiment = Experiment()) -> tuple[Model, Samples | None]:
+    """A native block (model, field, signal) as a Model with the block's own values; a noise
+    block's samples (inputs ``w0``, ...) as the table of ``experiment``'s communication steps."""
     name = block.name
     if not getattr(block, "is_native", False):
         raise ExportError(f"block {name!r}: only native blocks (models, fields, signals) can be exported to SSP, "
                           f"not {type(block).__name__}")
     sym = block.to_casadi()
-    t = sym.h.sparsity_in(0)
     depends_on_time = sym.f.jac_sparsity(0, 0).nnz() or sym.h.jac_sparsity(0, 0).nnz()
-    if sym.nw or len(sym.d0) or depends_on_time or not t.is_scalar():
-        raise ExportError(f"block {name!r}: it depends on time, noise or discrete states, which an FMU of its "
-                          "equations cannot reproduce")
+    if len(sym.d0) or depends_on_time:
+        raise ExportError(f"block {name!r}: it depends on time or has discrete states (a delay or a time "
+                          "table), which an FMU of its equations cannot reproduce")
     declared = getattr(getattr(block, "model", None), "variables", {})
 
     def meta(var: str) -> dict:
@@ -58,17 +62,28 @@ def block_model(block) -> Model:
     for n, port in block.inputs.items():
         start = 0.0 if port.default is None else float(port.default)
         variables.append(Variable(n, "input", start, port.unit, port.description, port.min, port.max))
+    channels = tuple(f"w{i}" for i in range(sym.nw))
+    clash = set(channels) & set(block.inputs)
+    if clash:
+        raise ExportError(f"block {name!r}: input name(s) {sorted(clash)} clash with its noise channels")
+    variables += [Variable(c, "input", 0.0, "", "noise sample (from the FMU's sample table)") for c in channels]
     variables += [Variable(n, "parameter", float(v), **meta(n)) for n, v in zip(sym.params, sym.p0)]
     for n, port in block.outputs.items():
         if n not in sym.states:
             variables.append(Variable(n, "output", 0.0, port.unit, port.description, port.min, port.max))
     kind = ca.SX if sym.h.is_a("SXFunction") and sym.f.is_a("SXFunction") else ca.MX
-    x, u, p = kind.sym("x", len(sym.states)), kind.sym("u", len(block.inputs)), kind.sym("p", len(sym.params))
-    empty = kind(0, 1)
-    f = ca.Function("f", [x, u, p], [sym.f(0, x, u, p, empty, empty)], ["x", "u", "p"], ["xdot"])
-    h = ca.Function("h", [x, u, p], [sym.h(0, x, u, p, empty, empty)], ["x", "u", "p"], ["y"])
-    return Model.from_functions(name, f"block {name} ({type(block).__name__})", variables, f, h,
-                                tuple(block.outputs))
+    nu = len(block.inputs)
+    x, u, p = kind.sym("x", len(sym.states)), kind.sym("u", nu + sym.nw), kind.sym("p", len(sym.params))
+    args = (0, x, u[:nu], p, u[nu:], kind(0, 1))
+    f = ca.Function("f", [x, u, p], [sym.f(*args)], ["x", "u", "p"], ["xdot"])
+    h = ca.Function("h", [x, u, p], [sym.h(*args)], ["x", "u", "p"], ["y"])
+    model = Model.from_functions(name, f"block {name} ({type(block).__name__})", variables, f, h,
+                                 tuple(block.outputs))
+    if not sym.nw:
+        return model, None
+    rows = math.ceil((experiment.stop_time - experiment.start_time) / experiment.step_size - 1e-9) + 1
+    table = np.asarray(sym.samples(experiment.start_time, experiment.step_size, rows), dtype=float)
+    return model, Samples(channels, table, experiment.step_size, experiment.start_time)
 
 
 def system_structure(system, models: dict[str, Model], experiment: Experiment) -> ET.Element:
@@ -111,11 +126,12 @@ def system_structure(system, models: dict[str, Model], experiment: Experiment) -
 
 def export_ssp(system, path: str | os.PathLike, experiment: Experiment = Experiment()) -> Path:
     """Write ``system`` as an SSP archive (one FMI 2 CS FMU per block) at ``path``; return the path."""
-    models = {name: block_model(block) for name, block in system.blocks.items()}
+    built = {name: block_model(block, experiment) for name, block in system.blocks.items()}
+    models = {name: model for name, (model, _) in built.items()}
     entries: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory(prefix="cosim-ssp-") as tmp:
-        for name, model in models.items():
-            fmu = export_fmi2_cs(model, Path(tmp) / f"{name}.fmu", experiment)
+        for name, (model, samples) in built.items():
+            fmu = export_fmi2_cs(model, Path(tmp) / f"{name}.fmu", experiment, samples=samples)
             entries[f"resources/{name}.fmu"] = fmu.read_bytes()
     entries["SystemStructure.ssd"] = to_bytes(system_structure(system, models, experiment))
     return write_archive(path, entries)

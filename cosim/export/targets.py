@@ -17,6 +17,7 @@ import yaml
 
 from cosim.export.description import Experiment, ExportError, identifier
 from cosim.export.field import field_model
+from cosim.export.loop import Samples, loop_model
 from cosim.model import Model
 
 
@@ -28,6 +29,7 @@ class Target:
     experiment: Experiment
     kind: str  # "model", "field" or "study"
     source: str
+    samples: Samples | None = None  # a study loop's noise (FMI 2 CS only)
 
 
 def resolve(name: str) -> Target:
@@ -42,9 +44,8 @@ def resolve(name: str) -> Target:
             raise ExportError(f"{name}: no such file")
         if is_study(path):
             system, experiment = study_system(path)
-            from cosim.fused import flatten
-
-            return Target(flatten(system, identifier(path.stem)), experiment, "study", name)
+            model, samples = loop_model(system, identifier(path.stem), experiment)
+            return Target(model, experiment, "study", name, samples)
         return Target(field_file_model(path), Experiment(), "field", name)
     close = difflib.get_close_matches(name, cosim.models.names(), n=3)
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""

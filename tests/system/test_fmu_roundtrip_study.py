@@ -56,3 +56,27 @@ def test_our_master_runs_the_exported_fmu_like_the_model_block(tmp_path, flavour
     got, want = runs["fmu"][columns].to_numpy(), runs["native"][columns].to_numpy()
     assert got.shape == want.shape
     assert np.max(np.abs(got - want)) < 1e-6 * max(1.0, np.max(np.abs(want)))
+
+
+NOISY = STUDY.with_name("7_3_robustness_kinematic.yaml")
+
+
+def test_noisy_study_loop_fmu_replays_the_native_noise(tmp_path):
+    target = resolve(str(NOISY))
+    assert target.samples is not None and target.samples.table.shape[1] == 2
+    step = target.experiment.step_size
+    path = export_fmi2_cs(target.model, tmp_path / "noisy.fmu", target.experiment, samples=target.samples)
+    assert validate_fmu(str(path)) == []
+    system, _ = study_system(NOISY)
+    stop = 5.0
+    native = simulate(system, Settings(stop_time=stop, step=step, fused=True))
+    columns = ["robot.x", "robot.y", "robot.theta", "noise.y_omega_h", "saturation.y_phi"]
+    columns = [c for c in columns if c in native.frame.columns]
+    assert len(columns) == 5, native.frame.columns
+    result = fmpy.simulate_fmu(str(path), step_size=step, output_interval=step, stop_time=stop, output=columns)
+    n = min(len(result), len(native.frame))
+    got = np.column_stack([result[c][:n] for c in columns])
+    want = native.frame[columns].to_numpy()[:n]
+    assert np.max(np.abs(got - want)) < 1e-6 * np.max(np.abs(want))
+    noise = result["noise.y_omega_h"][:n] - native.frame["controller.omega_h"].to_numpy()[:n]
+    assert 0.1 < np.max(np.abs(noise)) <= 0.2  # the samples are really there

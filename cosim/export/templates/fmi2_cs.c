@@ -4,7 +4,8 @@
  * equations xdot = f(x, u, p), y = h(x, u, p) and the forward derivative of h
  * are CasADi-generated C in ${MODEL_SOURCE}. Each doStep integrates the states
  * with classic RK4 over ceil(h / ${STEP_NAME} - 1e-9) equal sub-steps, inputs
- * held constant over the step. No Python is needed at run time.
+ * held constant over the step (noise samples, if any, from the SAMPLES table
+ * row of the step's start time). No Python is needed at run time.
  *
  * Build (see documentation/build.txt):
  *   cc -shared -fPIC -O2 -fvisibility=hidden -I sources \
@@ -23,6 +24,11 @@
 #define NU ${NU}
 #define NP ${NP}
 #define NY ${NY}
+#define NW ${NW}            /* noise channels: the last NW of the NU inputs, driven from SAMPLES */
+#define NU_FREE (NU - NW)   /* inputs an importer sets */
+#define N_ROWS ${N_ROWS}
+#define SAMPLE_PERIOD ${SAMPLE_PERIOD}
+#define SAMPLE_T0 ${SAMPLE_T0}
 #define NV ${NV}
 #define VR_STEP ${VR_STEP}
 #define SZ_ARG ${SZ_ARG}
@@ -32,12 +38,14 @@
 #define DIM(n) ((n) > 0 ? (n) : 1)
 #define STATE_MAGIC 0x31534d43u /* "CMS1" */
 
-/* Value references index v[]: states, inputs, parameters, other outputs, the sub-step. */
+/* Value references index v[]: states, inputs (noise channels last), parameters, other outputs, the sub-step. */
 static const double START[NV] = {${START}};
 /* Output index of each value reference (-1: not an output). */
 static const int Y_OF_VR[NV] = {${Y_OF_VR}};
 /* 1 for outputs computed by h (not settable). */
 static const int CALCULATED[NV] = {${CALCULATED}};
+/* Pre-drawn noise samples, N_ROWS x NW: row k holds from SAMPLE_T0 + k SAMPLE_PERIOD. */
+static const double SAMPLES[DIM(N_ROWS * NW)] = {${SAMPLES}};
 /* Value reference of each output of h. */
 static const fmi2ValueReference Y_VR[DIM(NY)] = {${Y_VR}};
 
@@ -82,6 +90,14 @@ static int eval_h(Instance* m) {
   m->arg[0] = X(m); m->arg[1] = U(m); m->arg[2] = P(m);
   m->res[0] = m->y;
   return ${H_NAME}(m->arg, m->res, m->iw, m->w, 0);
+}
+
+static void hold_samples(Instance* m, double t) {
+  long k = (long)floor((t - SAMPLE_T0) / SAMPLE_PERIOD + 1e-9);
+  if (NW == 0) return;
+  if (k < 0) k = 0;
+  if (k > N_ROWS - 1) k = N_ROWS - 1;
+  memcpy(m->s.v + NX + NU_FREE, SAMPLES + k * NW, NW * sizeof(double));
 }
 
 static int rk4(Instance* m, double h) {
@@ -153,6 +169,7 @@ FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranc
                                            fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
   (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
   ((Instance*)c)->s.time = startTime;
+  hold_samples((Instance*)c, startTime);
   return fmi2OK;
 }
 
@@ -164,6 +181,7 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
   Instance* m = (Instance*)c;
   memcpy(m->s.v, START, sizeof START);
   m->s.time = 0;
+  hold_samples(m, 0);
   return fmi2OK;
 }
 
@@ -194,7 +212,7 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
   Instance* m = (Instance*)c;
   size_t i;
   for (i = 0; i < nvr; ++i) {
-    if (vr[i] >= NV || CALCULATED[vr[i]]) {
+    if (vr[i] >= NV || CALCULATED[vr[i]] || (vr[i] >= NX + NU_FREE && vr[i] < NX + NU)) {
       log_msg(m, fmi2Error, "logStatusError", "fmi2SetReal: value reference %u is not a settable Real", vr[i]);
       return fmi2Error;
     }
@@ -298,7 +316,7 @@ FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2V
   for (i = 0; i < nKnown; ++i) {
     if (vKnown_ref[i] < NX) {
       dx[vKnown_ref[i]] += dvKnown[i];
-    } else if (vKnown_ref[i] < NX + NU) {
+    } else if (vKnown_ref[i] < NX + NU_FREE) {
       du[vKnown_ref[i] - NX] += dvKnown[i];
     } else {
       log_msg(m, fmi2Error, "logStatusError", "fmi2GetDirectionalDerivative: known %u is not a state or input", vKnown_ref[i]);
@@ -342,12 +360,14 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
     log_msg(m, fmi2Error, "logStatusError", "fmi2DoStep: negative step %g", communicationStepSize);
     return fmi2Error;
   }
+  hold_samples(m, currentCommunicationPoint);
   if (communicationStepSize > 0 && rk4(m, communicationStepSize)) {
     log_msg(m, fmi2Error, "logStatusError", "fmi2DoStep: the state became NaN or infinite at t = %g",
             currentCommunicationPoint);
     return fmi2Error;
   }
   m->s.time = currentCommunicationPoint + communicationStepSize;
+  hold_samples(m, m->s.time);
   return fmi2OK;
 }
 

@@ -17,7 +17,9 @@ from fmpy.validation import validate_fmu
 
 import cosim.models
 from cosim.export.description import ExportError
+from cosim.export.description import Experiment
 from cosim.export.fmi2_cs import STEP_NAME, export_fmi2_cs
+from cosim.export.loop import Samples
 from cosim.export.reference import rk4
 from cosim.model import ModelBuilder
 
@@ -222,3 +224,22 @@ def test_sources_rebuild_with_the_documented_command(built, tmp_path):
     rebuilt = ctypes.CDLL(str(tmp_path / "fmu" / "skid_steer_kinematic.so"))
     rebuilt.fmi2GetVersion.restype = ctypes.c_char_p
     assert rebuilt.fmi2GetVersion() == b"2.0"
+
+
+def test_a_sample_table_drives_the_last_inputs(tmp_path):
+    b = ModelBuilder("sampled", "x' = w, w from a table")
+    w = b.input("w")
+    b.state("x", 0.0)
+    b.der("x", w)
+    samples = Samples(("w",), np.array([[1.0], [2.0], [3.0]]), 0.5, 0.0)
+    path = export_fmi2_cs(b.build(), tmp_path / "sampled.fmu", Experiment(stop_time=1.5, step_size=0.5),
+                          samples=samples)
+    assert validate_fmu(str(path)) == []
+    result = fmpy.simulate_fmu(str(path), step_size=0.5, output_interval=0.5, stop_time=2.0, output=["x"])
+    assert list(result["x"]) == [0.0, 0.5, 1.5, 3.0, 4.5]  # rows 0, 1, 2, then the last row held
+    fmu, vr = slave(path)
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["w"]], [5.0])  # driven by the table, not by the importer
+    fmu.freeInstance()
+    with pytest.raises(ExportError, match="must be its last inputs"):
+        export_fmi2_cs(b.build(), tmp_path / "bad.fmu", samples=Samples(("x",), np.ones((1, 1)), 1.0, 0.0))

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 from cosim.blocks.field_block import FieldBlock
 from cosim.blocks.model_block import ModelBlock
-from cosim.blocks.signals import Saturation, UniformNoise
+from cosim.blocks.signals import Delay, Saturation, UniformNoise
 from cosim.export.description import Experiment, ExportError
 from cosim.export.reference import rk4
 from cosim.export.ssp import block_model, export_ssp
@@ -27,12 +27,14 @@ def loop(extra=()) -> System:
     field = ca.Function("centerline", [x, y], [-x + y**2 / 2, ca.SX(1.0) + 0 * x, -y])
     blocks = [ModelBlock("robot", "fsr_kinematic", start={"y": -1.0, "theta": np.pi / 2}),
               FieldBlock("field", field), ModelBlock("ctrl", "sync_kinematic_fsr", params={"K1": 1.0, "K2": 4.0}),
+              UniformNoise("noise", -0.2, 0.2, seed=3, channels=["omega_h", "phi"]),
               Saturation("sat", -0.5, 0.5, channels=["omega_h", "phi"]), *extra]
     return System("loop", blocks, [
         ("robot.x", "field.x"), ("robot.y", "field.y"),
         ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"), ("robot.theta", "ctrl.theta"),
         ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
-        ("ctrl.omega_h", "sat.u_omega_h"), ("ctrl.phi", "sat.u_phi"),
+        ("ctrl.omega_h", "noise.u_omega_h"), ("ctrl.phi", "noise.u_phi"),
+        ("noise.y_omega_h", "sat.u_omega_h"), ("noise.y_phi", "sat.u_phi"),
         ("sat.y_omega_h", "robot.omega_h"), ("sat.y_phi", "robot.phi")])
 
 
@@ -45,17 +47,25 @@ def ssp(tmp_path_factory):
 
 def fmpy_scheme(system: System, n: int) -> dict[str, np.ndarray]:
     """FMPy's SSP loop natively: every component steps with the connector values of the previous
-    step (all zero at first), then connections copy outputs to inputs."""
-    models = {b: block_model(blk) for b, blk in system.blocks.items()}
-    states = {b: m.x0 for b, m in models.items()}
-    values = {f"{b}.{v}": 0.0 for b, m in models.items() for v in (*m.inputs, *m.outputs)}
+    step (all zero at first), then connections copy outputs to inputs. A noise FMU integrates over
+    step k with sample row k and reports its outputs at the step's end with row k + 1."""
+    experiment = Experiment(stop_time=STOP, step_size=STEP)
+    built = {b: block_model(blk, experiment) for b, blk in system.blocks.items()}
+    states = {b: m.x0 for b, (m, _) in built.items()}
+    values = {f"{b}.{v}": 0.0 for b, (m, _) in built.items() for v in (*m.inputs, *m.outputs)}
     rows = []
-    for _ in range(n):
-        for b, m in models.items():
-            u = [values[f"{b}.{i}"] for i in m.inputs]
-            xs, ys = rk4(m, states[b], u, m.p0, STEP, 1, STEP)
+    for k in range(n):
+        for b, (m, samples) in built.items():
+            nw = 0 if samples is None else samples.table.shape[1]
+            free = [values[f"{b}.{i}"] for i in m.inputs[:len(m.inputs) - nw]]
+
+            def row(j: int) -> list[float]:
+                return [] if samples is None else list(samples.table[min(j, len(samples.table) - 1)])
+
+            xs, _ = rk4(m, states[b], free + row(k), m.p0, STEP, 1, STEP)
             states[b] = xs[-1]
-            values.update({f"{b}.{o}": float(v) for o, v in zip(m.outputs, ys[-1])})
+            y = np.array(m.h(states[b], free + row(k + 1), m.p0)).ravel()
+            values.update({f"{b}.{o}": float(v) for o, v in zip(m.outputs, y)})
         for src, dst in system.connections:
             values[dst] = values[src]
         rows.append(dict(values))
@@ -77,8 +87,12 @@ def test_fmpy_simulates_the_ssp_like_the_native_blocks(ssp):
     result = simulate_ssp(str(path), stop_time=STOP, step_size=STEP)
     native = fmpy_scheme(system, len(result))
     for column, values in native.items():
+        if column.split(".", 1)[1].startswith("w"):  # noise samples are FMU-internal, not connectors
+            continue
         np.testing.assert_allclose(result[column], values, rtol=1e-9, atol=1e-12, err_msg=column)
     assert np.max(np.abs(result["sat.y_omega_h"])) == 0.5  # the saturation acts
+    added = result["noise.y_phi"][1:] - result["noise.u_phi"][:-1]  # output of step k - its input
+    assert 0.1 < np.max(np.abs(added)) <= 0.2  # and the noise
     assert result["robot.y"][-1] > -0.5  # and the robot heads for the centerline
 
 
@@ -87,11 +101,12 @@ def test_parameters_are_bound_and_carried_by_the_fmus(ssp):
     ctrl = next(c for c in read_ssd(str(path)).system.elements if c.name == "ctrl")
     values = {p.name: float(p.value) for p in ctrl.parameterBindings[0].parameterValues[0].parameters}
     assert values["K1"] == 1.0 and values["K2"] == 4.0
-    assert block_model(loop().blocks["robot"]).variables["theta"].start == np.pi / 2
+    model, samples = block_model(loop().blocks["robot"])
+    assert model.variables["theta"].start == np.pi / 2 and samples is None
 
 
-def test_noise_blocks_are_refused_with_the_block_name(tmp_path):
-    noise = UniformNoise("noise", -0.2, 0.2, seed=1)
-    with pytest.raises(ExportError, match="block 'noise'.*noise"):
-        export_ssp(System("noisy", [noise], [], inputs=["noise.u"]), tmp_path / "noisy.ssp")
+def test_delay_blocks_are_refused_with_the_block_name(tmp_path):
+    delay = Delay("late", 0.1)
+    with pytest.raises(ExportError, match="block 'late'.*delay"):
+        export_ssp(System("delayed", [delay], [], inputs=["late.u"]), tmp_path / "delayed.ssp")
     assert not list(tmp_path.iterdir())
