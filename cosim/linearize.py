@@ -348,7 +348,7 @@ def _linearize_blocks(system: Any, at: Mapping[str, float] | float | None, traje
 
 def operating_point(trajectory: Any, t: float) -> dict[str, float]:
     """Every column of a Result/DataFrame linearly interpolated at time ``t``."""
-    frame = _frame(trajectory)
+    frame = trajectory_frame(trajectory)
     times = frame["time"].to_numpy(dtype=float)
     if not times[0] <= t <= times[-1]:
         raise LinearizationError(f"time {t} is outside the trajectory ({times[0]} .. {times[-1]})")
@@ -356,7 +356,8 @@ def operating_point(trajectory: Any, t: float) -> dict[str, float]:
             for c in frame.columns if c != "time" and pd.api.types.is_numeric_dtype(frame[c])}
 
 
-def _frame(trajectory: Any) -> pd.DataFrame:
+def trajectory_frame(trajectory: Any) -> pd.DataFrame:
+    """The DataFrame of a Result (its ``frame``) or the DataFrame itself, checked for a ``time`` column."""
     if isinstance(trajectory, pd.DataFrame):
         frame = trajectory
     else:

@@ -23,7 +23,7 @@ from typing import Any, Callable, Mapping
 import casadi as ca
 import numpy as np
 
-from cosim.linearize import LinearizationError, _frame
+from cosim.linearize import LinearizationError, trajectory_frame
 from cosim.model import Model
 from models.stages import heading_error
 
@@ -194,7 +194,7 @@ def check_decreasing(lyap: Lyapunov, trajectory: Any, params: Mapping[str, float
     """Evaluate Xi, dXi/dt and the rotation term along ``trajectory`` (a Result or DataFrame with the
     model's state columns) and report every interval where Xi rises above its running minimum."""
     m = lyap.model
-    frame = _frame(trajectory)
+    frame = trajectory_frame(trajectory)
     t = frame["time"].to_numpy(dtype=float)
     X = _columns(frame, m.states, m.x0, "state", m.name)
     U = _columns(frame, m.inputs, m.u0, "input", m.name)

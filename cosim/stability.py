@@ -46,6 +46,8 @@ class StabilityReport:
     controllability_rank: int
     observability_rank: int
     n_states: int
+    n_inputs: int
+    n_outputs: int
     equilibrium: bool
     tolerance: float
     notes: tuple[str, ...] = field(default=())
@@ -70,8 +72,10 @@ class StabilityReport:
         if self.excluded:
             lines.append(f"not judged: {', '.join(self.excluded)}, eigenvalues "
                          f"{', '.join(_fmt(v) for v in self.excluded_eigenvalues)}")
-        lines.append(f"controllability rank {self.controllability_rank}/{self.n_states}, "
-                     f"observability rank {self.observability_rank}/{self.n_states}")
+        lines.append(f"controllability rank {self.controllability_rank}/{self.n_states}"
+                     + (" (no analysis inputs)" if self.n_inputs == 0 else "")
+                     + f", observability rank {self.observability_rank}/{self.n_states}"
+                     + (" (no analysis outputs)" if self.n_outputs == 0 else ""))
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -123,4 +127,4 @@ def stability_report(lin: Linearization, states: Sequence[str] | None = None, re
     obsv = int(np.linalg.matrix_rank(control.obsv(lin.A, lin.C))) if lin.noutputs else 0
     notes = (BROCKETT,) if lin.is_equilibrium else ()
     return StabilityReport(lin.name, tuple(judged), tuple(names[j] for j in E), reason, eig, zeta, wn, eig_e,
-                           ctrb, obsv, n, lin.is_equilibrium, tolerance, notes)
+                           ctrb, obsv, n, lin.ninputs, lin.noutputs, lin.is_equilibrium, tolerance, notes)

@@ -1,7 +1,5 @@
 """`cosim linearize`: matrices and the stability report for a study or a registered model."""
 
-import numpy as np
-import pytest
 
 from cosim.cli import main
 
