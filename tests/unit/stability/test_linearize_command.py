@@ -1,6 +1,5 @@
 """`cosim linearize`: matrices and the stability report for a study or a registered model."""
 
-
 from cosim.cli import main
 
 STUDY = "studies/paper/7_6_dynamic_omni_damping.yaml"
