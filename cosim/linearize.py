@@ -26,6 +26,7 @@ depends on, and the stability report judges the remaining states.
 from __future__ import annotations
 
 import difflib
+import os
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
@@ -66,6 +67,12 @@ class Linearization(control.StateSpace):
         self.xdot = np.asarray(xdot, dtype=float).ravel()
         self.time = time
 
+    def report(self, states: Sequence[str] | None = None, tolerance: float = 1e-9) -> Any:
+        """The :func:`cosim.stability.stability_report` of this linearization."""
+        from cosim.stability import stability_report
+
+        return stability_report(self, states=states, tolerance=tolerance)
+
     @property
     def is_equilibrium(self) -> bool:
         """Whether the operating point is an equilibrium (xdot = 0 within 1e-9)."""
@@ -83,7 +90,8 @@ def linearize(target: Any, at: Mapping[str, float] | float | None = None, *,
               trajectory: Any = None, inputs: Sequence[str] | None = None,
               outputs: Sequence[str] | None = None, params: Mapping[str, float] | None = None,
               assemble: str = "auto") -> Linearization:
-    """Linearize ``target`` (a :class:`cosim.model.Model` or a System) about an operating point.
+    """Linearize ``target`` (a :class:`cosim.model.Model`, a System, or a study file: its base
+    variant's System) about an operating point.
 
     ``at``: values of states and inputs by name (others keep their start values), or a
     time along ``trajectory`` (a Result or a DataFrame with ``time`` and one column per
@@ -96,6 +104,8 @@ def linearize(target: Any, at: Mapping[str, float] | float | None = None, *,
     directional derivatives or finite differences for non-native blocks), ``"auto"``
     (flat when every block is native).
     """
+    if isinstance(target, (str, os.PathLike)):
+        target = study_system(target)
     if isinstance(target, Model):
         starts = {n: target.variables[n].start for n in (*target.states, *target.inputs)}
         point, time = _operating_point(target.name, starts, target.states, at, trajectory)
@@ -115,6 +125,16 @@ def linearize(target: Any, at: Mapping[str, float] | float | None = None, *,
                          outputs=lin.output_names, name=target.name, methods=methods,
                          operating_point={k: v for k, v in point.items() if k in model.states or k in target.inputs},
                          xdot=lin.xdot, time=time)
+
+
+def study_system(path: str | os.PathLike, variant: str = "base") -> Any:
+    """The System of a study file's ``variant`` (fields solved, signals inserted)."""
+    from cosim.study.build import build_fields, build_system, effective_config
+    from cosim.study.schema import load_study
+
+    loaded = load_study(path)
+    effective_config(loaded, variant)  # an unknown variant is a StudyError with the file and line
+    return build_system(loaded, variant, build_fields(loaded, variant)).system
 
 
 def _flatten_with_analysis_inputs(system: Any, inputs: Sequence[str] | None

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cosim.linearize import Linearization, LinearizationError, linearize
+from cosim.linearize import Linearization, LinearizationError, linearize, study_system
 from cosim.stability import decoupled_states, stability_report
 
 
@@ -60,22 +60,22 @@ def _parse_at(items: list[str]) -> tuple[float | None, dict[str, float]]:
     return time, values
 
 
-def _study_system(path: str, variant: str, time: float | None) -> tuple[Any, Any]:
+def _study_run(path: str, variant: str, time: float | None) -> tuple[Any, Any]:
+    """The study's System and, for a time, its run up to that time (the study's own settings)."""
     from cosim.simulate import Settings, simulate
-    from cosim.study.build import build_fields, build_system
+    from cosim.study.build import effective_config
     from cosim.study.schema import load_study
 
-    loaded = load_study(path)
-    built = build_system(loaded, variant, build_fields(loaded))
+    system = study_system(path, variant)
     if time is None:
-        return built.system, None
-    sim = built.config.simulation
+        return system, None
+    sim = effective_config(load_study(path), variant).simulation
     stop = max(1, math.ceil(time / sim.step - 1e-9)) * sim.step
-    result = simulate(built.system, Settings(stop_time=stop, step=sim.step, algorithm=sim.master,
-                                             fused=sim.fused, substeps=sim.substeps))
+    result = simulate(system, Settings(stop_time=stop, step=sim.step, algorithm=sim.master,
+                                       fused=sim.fused, substeps=sim.substeps))
     if result.stopped:
         raise LinearizationError(f"the run stopped before t = {time}: {result.stopped}")
-    return built.system, result
+    return system, result
 
 
 def _matrix(name: str, M: np.ndarray, rows: list[str], cols: list[str]) -> str:
@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
                 raise LinearizationError("--at t=T needs a study (a model alone has no run)")
             target, result = cosim.models.get(args.model), None
         else:
-            target, result = _study_system(args.study, args.variant, time)
+            target, result = _study_run(args.study, args.variant, time)
         lin = linearize(target, at=time if result is not None else values, trajectory=result,
                         inputs=_split(args.inputs), outputs=_split(args.outputs))
         if args.states == "auto":

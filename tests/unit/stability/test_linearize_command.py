@@ -32,3 +32,19 @@ def test_registered_model_and_errors(capsys):
     assert main(["linearize", STUDY, "--at", "t=1,robot.v=2"]) == 2
     assert "not both" in capsys.readouterr().err
     assert main(["linearize"]) == 2
+
+
+def test_variant_and_unknown_variant(capsys):
+    assert main(["linearize", "studies/paper/7_7_directional_damping.yaml", "--variant", "omni",
+                 "--at", "robot.v=0.3333333333333333,robot.y=0,robot.theta=0"]) == 0
+    assert "Hurwitz (max real part -0.3963" in capsys.readouterr().out  # the omni variant is 7.6's loop
+    assert main(["linearize", STUDY, "--variant", "nope"]) == 2
+    assert "unknown variant 'nope'" in capsys.readouterr().err
+
+
+def test_library_call_on_a_study_file_with_report():
+    from cosim.linearize import linearize
+
+    lin = linearize(STUDY, at={"robot.y": 0, "robot.theta": 0, "robot.v": 1 / 3})
+    rep = lin.report(states=["robot.y", "robot.theta", "robot.v", "robot.omega"])
+    assert rep.hurwitz and abs(rep.max_real_part + 0.396300) < 1e-5
