@@ -110,5 +110,6 @@ def build_all(out: Path, studies: Path, log: Callable[[str], None] = print) -> t
 
 def run(args: argparse.Namespace) -> int:
     manifest, failures = build_all(args.out, args.studies)
-    print(f"{len(manifest)} FMUs in {args.out}/" + (f"; {len(failures)} failed: {', '.join(failures)}" if failures else ""))
+    summary = f"; {len(failures)} failed: {', '.join(failures)}" if failures else ""
+    print(f"{len(manifest)} FMUs in {args.out}/{summary}")
     return 1 if failures else 0

@@ -239,14 +239,16 @@ def export_fmi2_cs(model: Model, path: str | os.PathLike, experiment: Experiment
         entries = {f"sources/{p.name}": p.read_bytes() for p in sorted((work / "sources").iterdir())}
         entries["sources/buildDescription.xml"] = _build_description(ident, sources)
         entries["documentation/build.txt"] = _build_doc(ident, sources)
-        draft = {**entries, "sources/" + sources[1]: _render_wrapper(model, layout, ident, funs, "", substep, samples).encode(),
-                 "modelDescription.xml": to_bytes(model_description(model, ident, sources, "", experiment, substep,
-                                                                    samples))}
-        token = guid(content_token(draft))
-        entries[f"sources/{sources[1]}"] = _render_wrapper(model, layout, ident, funs, token, substep, samples).encode()
-        (work / "sources" / sources[1]).write_bytes(entries[f"sources/{sources[1]}"])
+        wrapper, description = f"sources/{sources[1]}", "modelDescription.xml"
+
+        def render(token: str) -> dict[str, bytes]:
+            md = model_description(model, ident, sources, token, experiment, substep, samples)
+            return {wrapper: _render_wrapper(model, layout, ident, funs, token, substep, samples).encode(),
+                    description: to_bytes(md)}
+
+        token = guid(content_token(entries | render("")))
+        entries |= render(token)
+        (work / wrapper).write_bytes(entries[wrapper])
         binary = platform_binary(platform, ident)
         entries[binary] = compile_shared(work, [f"sources/{s}" for s in sources], Path(binary).name)
-    entries["modelDescription.xml"] = to_bytes(model_description(model, ident, sources, token, experiment, substep,
-                                                                 samples))
     return write_archive(path, entries)

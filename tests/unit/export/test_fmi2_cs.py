@@ -88,7 +88,7 @@ def test_get_step_set_step_is_bit_identical(built):
     fmu.freeInstance()
 
 
-@pytest.mark.parametrize("name", ["ddr_dynamic", "sync_kinematic_fsr", "fsr_kinematic"])
+@pytest.mark.parametrize("name", cosim.models.names())
 def test_directional_derivatives_match_casadi_jacobians(built, name):
     model = cosim.models.get(name)
     x = model.x0 + 0.3
@@ -199,7 +199,8 @@ def test_binary_runs_in_a_plain_c_host_without_python(built, tmp_path):
     path = built("ddr_kinematic", "fmi2_cs")
     model = cosim.models.get("ddr_kinematic")
     md = fmpy.read_model_description(str(path))
-    assert [v.valueReference for v in md.modelVariables if v.name in ("x", "y", "theta", "omega_R", "omega_L")] == [0, 1, 2, 3, 4]
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    assert [refs[n] for n in ("x", "y", "theta", "omega_R", "omega_L")] == [0, 1, 2, 3, 4]  # as HOST uses them
     unzipped = fmpy.extract(str(path), str(tmp_path / "fmu"))
     binary = f"{unzipped}/binaries/linux64/ddr_kinematic.so"
     symbols = subprocess.run(["nm", "-D", binary], capture_output=True, text=True, check=True).stdout

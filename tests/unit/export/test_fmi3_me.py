@@ -124,7 +124,7 @@ def test_fmpy_euler_matches_native_euler(built, name):
     assert np.max(np.abs(ys[-1] - ys[0])) > 0.1  # the run moves
 
 
-@pytest.mark.parametrize("name", ["ddr_dynamic", "sync_kinematic_ddr"])
+@pytest.mark.parametrize("name", cosim.models.names())
 def test_directional_derivatives_match_casadi_jacobians(built, name):
     model = cosim.models.get(name)
     path = built(name, "fmi3_me")
@@ -141,7 +141,8 @@ def test_directional_derivatives_match_casadi_jacobians(built, name):
     unknowns = [*(f"der({n})" for n in model.states), *(n for n in model.outputs if n not in model.states)]
     xs, us, ps = ca.SX.sym("x", len(model.states)), ca.SX.sym("u", len(model.inputs)), ca.SX.sym("p", len(model.params))
     z = ca.vertcat(xs, us)
-    expr = ca.vertcat(model.f(xs, us, ps), model.h(xs, us, ps)[[model.outputs.index(n) for n in unknowns[len(model.states):]]])
+    rows = [model.outputs.index(n) for n in unknowns[len(model.states):]]
+    expr = ca.vertcat(model.f(xs, us, ps), model.h(xs, us, ps)[rows])
     jac = np.array(ca.Function("j", [xs, us, ps], [ca.jacobian(expr, z)])(x, u, model.p0))
     for j, known in enumerate(knowns):
         got = fmu.getDirectionalDerivative([vr[n] for n in unknowns], [vr[known]], [1.0])
