@@ -63,8 +63,9 @@ def test_bouncing_ball_heights_match_fmpy(fmus):
     block.terminate(state)
 
 
-def test_staircase_time_and_step_events(fmus):
-    block = FMUBlock("stairs", fmus["staircase"], params={"height": 2.0})
+@pytest.mark.parametrize("integrator", ["rk4", "solve_ivp"])
+def test_staircase_time_and_step_events(fmus, integrator):
+    block = FMUBlock("stairs", fmus["staircase"], params={"height": 2.0}, integrator=integrator)
     names = ["x", "y", "count", "step_events"]
     ours, state = simulate(block, 0.01, 200, names)
     ref = simulate_fmu(str(fmus["staircase"]), stop_time=2.0, output_interval=0.01, output=names,

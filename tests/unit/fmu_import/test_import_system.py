@@ -91,3 +91,24 @@ def test_boolean_and_string_outputs_are_recorded(fmus):
     assert list(result["dq.sign"]) == ["+", "+", "+", "-", "-", "-"]
     assert list(result["dq.positive"]) == [True, True, True, False, False, False]
     np.testing.assert_allclose(result["dq.x"], 0.25 - result["time"], atol=1e-12)
+
+
+def impact_times(e: float, g: float = 9.81, v_min: float = 0.1) -> np.ndarray:
+    """Impacts of the ball dropped from 1 m; it rests after the first rebound slower than v_min."""
+    t, v = np.sqrt(2 / g), np.sqrt(2 * g)
+    times = [t]
+    while e * v >= v_min:
+        v *= e
+        t += 2 * v / g
+        times.append(t)
+    return np.array(times)
+
+
+def test_two_model_exchange_instances_of_one_fmu(fmus):
+    balls = [FMUBlock(name, fmus["bouncing_ball"], params={"e": e}) for name, e in (("soft", 0.5), ("hard", 0.8))]
+    result = simulate(System("pair", balls), Settings(stop_time=2.0, step=0.01, compiled=False))
+    for name, e in (("soft", 0.5), ("hard", 0.8)):
+        expected = np.searchsorted(impact_times(e), result["time"].to_numpy() + 1e-12, side="right")
+        np.testing.assert_array_equal(result[f"{name}.bounces"], expected, err_msg=name)
+    assert result["soft.bounces"].iloc[-1] == 6 and result["soft.h"].iloc[-1] == 0.0  # at rest
+    assert result["hard.bounces"].iloc[-1] == 3
