@@ -84,10 +84,10 @@ def build_all(out: Path, studies: Path, log: Callable[[str], None] = print) -> t
         model: Model = target.model
         for flavour, export in FLAVOURS.items():
             path = out / flavour / f"{model.name}.fmu"
-            extra = {"samples": target.samples} if target.samples is not None else {}
-            if extra and flavour == "fmi3_me":
+            if target.samples is not None and flavour == "fmi3_me":
                 log(f"skipped {label} ({flavour}): its noise is a per-step sample table, only FMI 2 CS holds it")
                 continue
+            extra = target.fmi2_options() if flavour == "fmi2_cs" else {}
             try:
                 export(model, path, target.experiment, **extra)
             except ExportError as exc:

@@ -18,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmi", choices=["2", "3"], default="2", help="FMI version (default 2)")
     parser.add_argument("--kind", choices=["cs", "me"], default=None,
                         help="co-simulation (FMI 2) or model exchange (FMI 3); default follows --fmi")
+    parser.add_argument("--variant", default="base", help="for a study: which variant's loop (default base)")
     parser.add_argument("--out", type=Path, default=None, help="output .fmu (default ./<name>.fmu)")
 
 
@@ -28,12 +29,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"cosim export: FMI {args.fmi} {kind.upper()} is not offered; use --fmi 3 --kind me or --fmi 2 --kind cs")
         return 2
     try:
-        target = resolve(args.name)
+        target = resolve(args.name, args.variant)
         out = args.out or Path(f"{target.model.name}.fmu")
         if target.samples is not None and kind == "me":
             raise ExportError(f"{args.name}: the loop has noise, held per step from a sample table; only the "
                               "FMI 2 co-simulation FMU can do that (use --fmi 2 --kind cs)")
-        extra = {"samples": target.samples} if target.samples is not None else {}
+        extra = target.fmi2_options() if kind == "cs" else {}
         path = exporter(target.model, out, target.experiment, **extra)
     except (ExportError, ValueError) as exc:
         print(f"cosim export: {exc}")

@@ -12,6 +12,7 @@ from cosim.export.targets import is_study, study_system
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("study", type=Path, help="a study .yaml file")
+    parser.add_argument("--variant", default="base", help="which variant of the study (default base)")
     parser.add_argument("--out", type=Path, default=None, help="output .ssp (default ./<study>.ssp)")
 
 
@@ -21,8 +22,9 @@ def run(args: argparse.Namespace) -> int:
             raise ExportError(f"{args.study}: no such file")
         if not is_study(args.study):
             raise ExportError(f"{args.study}: not a study (a study file has 'blocks')")
-        system, experiment = study_system(args.study)
-        path = export_ssp(system, args.out or Path(f"{args.study.stem}.ssp"), experiment)
+        system, experiment, _ = study_system(args.study, args.variant)
+        default = args.study.stem if args.variant == "base" else f"{args.study.stem}_{args.variant}"
+        path = export_ssp(system, args.out or Path(f"{default}.ssp"), experiment)
     except (ExportError, ValueError) as exc:
         print(f"cosim export-ssp: {exc}")
         return 2

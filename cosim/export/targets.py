@@ -30,22 +30,34 @@ class Target:
     kind: str  # "model", "field" or "study"
     source: str
     samples: Samples | None = None  # a study loop's noise (FMI 2 CS only)
+    substep: float | None = None  # the CS FMU's default RK4 sub-step (None: the communication step)
+
+    def fmi2_options(self) -> dict:
+        """Keyword arguments of ``export_fmi2_cs`` beyond the model, path and experiment."""
+        return {"substep": self.substep, "samples": self.samples}
 
 
-def resolve(name: str) -> Target:
-    """The export target named ``name`` (see the module docstring); a clear error otherwise."""
+def resolve(name: str, variant: str = "base") -> Target:
+    """The export target named ``name`` (see the module docstring; ``variant`` of a study);
+    a clear error otherwise."""
     import cosim.models
 
     if name in cosim.models.names():
+        if variant != "base":
+            raise ExportError(f"{name}: --variant applies to study files only")
         return Target(cosim.models.get(name), Experiment(), "model", name)
     path = Path(name)
     if path.suffix in (".yaml", ".yml"):
         if not path.is_file():
             raise ExportError(f"{name}: no such file")
         if is_study(path):
-            system, experiment = study_system(path)
-            model, samples = loop_model(system, identifier(path.stem), experiment)
-            return Target(model, experiment, "study", name, samples)
+            system, experiment, substeps = study_system(path, variant)
+            label = path.stem if variant == "base" else f"{path.stem}_{variant}"
+            model, samples = loop_model(system, identifier(label), experiment)
+            source = name if variant == "base" else f"{name} (variant {variant})"
+            return Target(model, experiment, "study", source, samples, experiment.step_size / substeps)
+        if variant != "base":
+            raise ExportError(f"{name}: --variant applies to study files only")
         return Target(field_file_model(path), Experiment(), "field", name)
     close = difflib.get_close_matches(name, cosim.models.names(), n=3)
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
@@ -71,12 +83,22 @@ def field_file_model(path: Path) -> Model:
     return field_model(load_field(path), identifier(path.stem))
 
 
-def study_system(path: Path) -> tuple[Any, Experiment]:
-    """The System of a study file's base variant and its stop time / communication step."""
-    from cosim.study.build import build_fields, build_system
+def study_system(path: Path, variant: str = "base") -> tuple[Any, Experiment, int]:
+    """The System of a study file's ``variant`` (eq 58 relative saturation limits from the
+    unsaturated reference run, as ``cosim run`` does), its experiment and fused RK4 substeps."""
+    from cosim.study.build import build_fields, build_system, effective_config
+    from cosim.study.run import _simulate
     from cosim.study.schema import load_study
 
     loaded = load_study(path)
-    built = build_system(loaded, "base", build_fields(loaded))
-    sim = loaded.config.simulation
-    return built.system, Experiment(0.0, float(sim.stop_time), float(sim.step))
+    config = effective_config(loaded, variant)  # an unknown variant: StudyError with file and line
+    fields = build_fields(loaded, variant, {})
+    built = build_system(loaded, variant, fields)
+    if built.relative:  # eq 58: T_m = C * max_t |T| of the unsaturated run
+        ref = build_system(loaded, variant, fields, without=tuple(built.relative))
+        frame, _ = _simulate(ref, False)
+        limits = {name: s.relative * float(abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
+                  for name, s in built.relative.items()}
+        built = build_system(loaded, variant, fields, limits=limits)
+    sim = config.simulation
+    return built.system, Experiment(0.0, float(sim.stop_time), float(sim.step)), int(sim.substeps)

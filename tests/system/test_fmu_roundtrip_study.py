@@ -26,9 +26,9 @@ STOP = 12.0  # the study's quick stop time
 def test_study_loop_fmu_reproduces_the_native_study_run(tmp_path):
     target = resolve(str(STUDY))
     step = target.experiment.step_size
-    path = export_fmi2_cs(target.model, tmp_path / "loop.fmu", target.experiment)
+    path = export_fmi2_cs(target.model, tmp_path / "loop.fmu", target.experiment, **target.fmi2_options())
     assert validate_fmu(str(path)) == []
-    system, _ = study_system(STUDY)
+    system, _, _ = study_system(STUDY)
     native = simulate(system, Settings(stop_time=STOP, step=step, fused=True))
     columns = [c for c in native.frame.columns if c != "time" and c in target.model.outputs]
     assert {"robot.x", "robot.y", "controller.phi", "guidance.gy"} <= set(columns)
@@ -65,9 +65,9 @@ def test_noisy_study_loop_fmu_replays_the_native_noise(tmp_path):
     target = resolve(str(NOISY))
     assert target.samples is not None and target.samples.table.shape[1] == 2
     step = target.experiment.step_size
-    path = export_fmi2_cs(target.model, tmp_path / "noisy.fmu", target.experiment, samples=target.samples)
+    path = export_fmi2_cs(target.model, tmp_path / "noisy.fmu", target.experiment, **target.fmi2_options())
     assert validate_fmu(str(path)) == []
-    system, _ = study_system(NOISY)
+    system, _, _ = study_system(NOISY)
     stop = 5.0
     native = simulate(system, Settings(stop_time=stop, step=step, fused=True))
     columns = ["robot.x", "robot.y", "robot.theta", "noise.y_omega_h", "saturation.y_phi"]
@@ -80,3 +80,26 @@ def test_noisy_study_loop_fmu_replays_the_native_noise(tmp_path):
     assert np.max(np.abs(got - want)) < 1e-6 * np.max(np.abs(want))
     noise = result["noise.y_omega_h"][:n] - native.frame["controller.omega_h"].to_numpy()[:n]
     assert 0.1 < np.max(np.abs(noise)) <= 0.2  # the samples are really there
+
+
+DYNAMIC = STUDY.with_name("7_9_robustness_dynamic.yaml")
+
+
+def test_relative_saturation_variant_gets_the_eq58_limit(tmp_path):
+    target = resolve(str(DYNAMIC), "sat85_relative")
+    assert target.model.name == "m7_9_robustness_dynamic_sat85_relative"
+    step, stop = target.experiment.step_size, 6.0
+    path = export_fmi2_cs(target.model, tmp_path / "sat.fmu", target.experiment, **target.fmi2_options())
+    system, _, _ = study_system(DYNAMIC, "sat85_relative")
+    reference, _, _ = study_system(DYNAMIC)  # the unsaturated base run gives the peak of eq 58
+    peak = np.abs(simulate(reference, Settings(stop_time=60.0, step=step, fused=True))
+                  .frame[["controller.T_R", "controller.T_L"]].to_numpy()).max()
+    native = simulate(system, Settings(stop_time=stop, step=step, fused=True)).frame
+    columns = ["robot.x", "robot.y", "robot.v", "saturation.y_T_R", "saturation.y_T_L"]
+    result = fmpy.simulate_fmu(str(path), step_size=step, output_interval=step, stop_time=stop, output=columns)
+    n = min(len(result), len(native))
+    got = np.column_stack([result[c][:n] for c in columns])
+    want = native[columns].to_numpy()[:n]
+    assert np.max(np.abs(got - want)) < 1e-6 * np.max(np.abs(want))
+    limit = np.max(np.abs(got[:, 3:]))
+    assert limit == pytest.approx(0.15 * peak, rel=1e-12)  # the saturation binds at C * peak
