@@ -50,23 +50,22 @@ class StudyOutcome:
 
 
 class PlannerPaths:
-    """The HPF planner's path (eq 2) from a start, by ``cosim.fields.gradient_path``, run for at
-    most 1.5 times ``length`` (the robot's path length) when the field has no target to stop
-    at; kept per (field, start, length) so that checks and plots of one study share it."""
+    """The HPF planner's path (eq 2) from a start, by ``cosim.fields.gradient_path``, at least
+    1.5 times ``length`` (the robot's path length) long unless it reaches the field's target
+    first. Kept per (field, start) so that the checks and plots of a study share it."""
 
     def __init__(self) -> None:
-        self._paths: dict[tuple, tuple[Any, np.ndarray]] = {}
+        self._paths: dict[tuple, tuple[Any, float, np.ndarray]] = {}
 
     def __call__(self, fld: Any, start: np.ndarray, length: float) -> np.ndarray:
         from cosim.fields.path import gradient_path
 
-        key = (id(fld), *np.round(np.asarray(start, float), 12), round(float(length), 9))
-        if key not in self._paths:  # the field is kept with its path, so its id stays unique
-            step = min(0.02, max(length, 1e-3) / 2000)
-            path = gradient_path(fld, np.asarray(start, float), step=step, tol=step,
-                                 max_length=1.5 * length + 10 * step)
-            self._paths[key] = (fld, path)
-        return self._paths[key][1]
+        key = (id(fld), *np.round(np.asarray(start, float), 12))
+        if key not in self._paths or self._paths[key][1] < 1.5 * length:  # the field is kept: its id stays unique
+            step = min(0.05, max(length, 1e-3) / 2000)
+            path = gradient_path(fld, np.asarray(start, float), step=step, tol=step, max_length=1.5 * length + 10 * step)
+            self._paths[key] = (fld, 1.5 * length, path)
+        return self._paths[key][2]
 
 
 def _settings(config: S.StudyConfig, quick: bool) -> Any:
