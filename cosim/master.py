@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from cosim.blocks.fmu_loop import fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.base import LogMessage, PortType, RunInfo
 from cosim.errors import RollbackError
 from cosim.results import Result
@@ -106,6 +107,9 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     """Fixed-step Jacobi or Gauss-Seidel, block by block (or compiled when all native)."""
     if system.is_native and settings.compiled:
         return _run_compiled(system, settings)
+    if settings.compiled and settings.algorithm == "jacobi":
+        if fmu_loop_unsupported(system) is None:  # native blocks + FMI 2 CS FMUs: the loop in C
+            return run_fmu_loop(system, settings)
     messages: list[LogMessage] = []
     info = _run_info(settings, messages)
     ext = _external(system)
