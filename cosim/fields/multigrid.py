@@ -6,8 +6,10 @@ pyamg's time), and every kernel is a stencil loop compiled with numba.  The
 V-cycle uses red-black Gauss-Seidel (forward before, reversed after, so the
 preconditioner is symmetric), cell-centred bilinear prolongation with its
 transpose as restriction, and re-discretised coarse conductances (the mean of
-the fine faces under a coarse face).  Obstacles and walls blur on coarse
-levels; CG absorbs that coarse-grid error, so convergence stays robust on mazes.
+the fine faces under a coarse face, between free cells).  A fixed fine cell that
+a coarse level does not keep (its coarse cell still has free children) becomes a
+"ground" conductance on the coarse diagonal, so obstacles and walls keep acting
+as Dirichlet conditions on every level; CG absorbs the remaining coarse-grid error.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ import numpy as np
 from .problem import GridProblem
 
 _COARSEST_CELLS = 64
+GF = 3.0
+
+
+
 
 
 def _sweep_py(e, f, cx, cy, diag, free, color):  # pragma: no cover - compiled
@@ -59,8 +65,8 @@ def _residual_py(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
                 r[i, j] = 0.0
 
 
-def _restrict_py(r, rc, freec):  # pragma: no cover - compiled
-    """Transpose of bilinear prolongation: weights 1/4, 3/4, 3/4, 1/4 per axis."""
+def _restrict_py(r, rc, freec, inv_w):  # pragma: no cover - compiled
+    """Transpose of the prolongation: bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized."""
     ny, nx = r.shape
     nyc, nxc = rc.shape
     w = (0.25, 0.75, 0.75, 0.25)
@@ -74,12 +80,14 @@ def _restrict_py(r, rc, freec):  # pragma: no cover - compiled
                         for b in range(4):
                             j = 2 * jc - 1 + b
                             if 0 <= j < nx:
-                                s += w[a] * w[b] * r[i, j]
+                                s += w[a] * w[b] * r[i, j] * inv_w[i, j]
             rc[ic, jc] = s
 
 
-def _prolong_add_py(ec, e, free):  # pragma: no cover - compiled
-    """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells."""
+def _prolong_add_py(ec, e, free, inv_w):  # pragma: no cover - compiled
+    """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, the weights
+    renormalized over active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the
+    correction to zero as a Dirichlet one must."""
     ny, nx = e.shape
     nyc, nxc = ec.shape
     for i in numba.prange(ny):
@@ -96,7 +104,28 @@ def _prolong_add_py(ec, e, free):  # pragma: no cover - compiled
                     s += 0.1875 * ec[ic2, jc]
                     if 0 <= jc2 < nxc:
                         s += 0.0625 * ec[ic2, jc2]
-                e[i, j] += s
+                e[i, j] += s * inv_w[i, j]
+
+
+@numba.njit(cache=True)
+def _interpolation_weights(active_c, inv_w):  # pragma: no cover - compiled
+    """1 / (sum of the bilinear weights of a fine cell's active coarse neighbours)."""
+    ny, nx = inv_w.shape
+    nyc, nxc = active_c.shape
+    for i in range(ny):
+        ic = i // 2
+        ic2 = ic - 1 if i % 2 == 0 else ic + 1
+        for j in range(nx):
+            jc = j // 2
+            jc2 = jc - 1 if j % 2 == 0 else jc + 1
+            s = 0.5625 * active_c[ic, jc]
+            if 0 <= jc2 < nxc:
+                s += 0.1875 * active_c[ic, jc2]
+            if 0 <= ic2 < nyc:
+                s += 0.1875 * active_c[ic2, jc]
+                if 0 <= jc2 < nxc:
+                    s += 0.0625 * active_c[ic2, jc2]
+            inv_w[i, j] = 1.0 / s if s > 0 else 0.0
 
 
 def _compiled(fn):
@@ -115,6 +144,9 @@ class _Level:
     cy: np.ndarray
     diag: np.ndarray
     free: np.ndarray  # uint8
+    ground: np.ndarray  # conductance to zero of fixed fine cells the level does not resolve
+    active: np.ndarray  # bool: free or Dirichlet-coupled (interpolation uses only these)
+    inv_w: np.ndarray  # renormalization of the interpolation from the next coarser level
 
     @property
     def kernels(self):
@@ -122,33 +154,94 @@ class _Level:
         return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k]
 
 
-def _coarsen(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, anchor: np.ndarray):
-    """Coarse conductances (mean of the two fine faces under a coarse face) and coarse fixed cells."""
-    ny, nx = fixed.shape
+@numba.njit(cache=True)
+def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma: no cover - compiled
+    """Accumulate coarse conductances (half the fine faces between free cells of different coarse
+    cells, or towards a fixed coarse cell) and coarse ground conductances (half the fine faces from
+    a free cell to a fixed cell that the coarse grid does not keep fixed, plus half the fine ground)."""
+    ny, nx = free.shape
+    nyc, nxc = fixed_c.shape
+    for i in range(ny):
+        ic = i // 2
+        for j in range(nx + 1):
+            c = 0.5 * cx[i, j]
+            if c == 0.0:
+                continue
+            if j == 0 or j == nx:
+                if free[i, 0 if j == 0 else nx - 1]:
+                    cxc[ic, 0 if j == 0 else nxc] += c
+                continue
+            ja, jb = (j - 1) // 2, j // 2
+            fa, fb = free[i, j - 1], free[i, j]
+            if fa and fb:
+                if ja != jb:
+                    cxc[ic, jb] += c
+            elif fa:
+                if ja != jb and fixed_c[ic, jb]:
+                    cxc[ic, jb] += c
+                else:
+                    ground_c[ic, ja] += GF * c
+            elif fb:
+                if ja != jb and fixed_c[ic, ja]:
+                    cxc[ic, jb] += c
+                else:
+                    ground_c[ic, jb] += GF * c
+    for i in range(ny + 1):
+        for j in range(nx):
+            jc = j // 2
+            c = 0.5 * cy[i, j]
+            if c == 0.0:
+                continue
+            if i == 0 or i == ny:
+                if free[0 if i == 0 else ny - 1, j]:
+                    cyc[0 if i == 0 else nyc, jc] += c
+                continue
+            ia, ib = (i - 1) // 2, i // 2
+            fa, fb = free[i - 1, j], free[i, j]
+            if fa and fb:
+                if ia != ib:
+                    cyc[ib, jc] += c
+            elif fa:
+                if ia != ib and fixed_c[ib, jc]:
+                    cyc[ib, jc] += c
+                else:
+                    ground_c[ia, jc] += GF * c
+            elif fb:
+                if ia != ib and fixed_c[ia, jc]:
+                    cyc[ib, jc] += c
+                else:
+                    ground_c[ib, jc] += GF * c
+    for i in range(ny):
+        for j in range(nx):
+            if free[i, j]:
+                ground_c[i // 2, j // 2] += 0.5 * ground[i, j]
+
+
+def _coarsen(lv: "_Level") -> "_Level":
+    """The next coarser level: a coarse cell is fixed when all its children are, active when any is."""
+    ny, nx = lv.free.shape
     nyc, nxc = (ny + 1) // 2, (nx + 1) // 2
     pad_f = np.ones((2 * nyc, 2 * nxc), bool)
-    pad_f[:ny, :nx] = fixed
+    pad_f[:ny, :nx] = lv.free == 0
     pad_a = np.zeros((2 * nyc, 2 * nxc), bool)
-    pad_a[:ny, :nx] = anchor
-    blocks_f = pad_f.reshape(nyc, 2, nxc, 2)
-    anchor_c = pad_a.reshape(nyc, 2, nxc, 2).any(axis=(1, 3))
-    fixed_c = blocks_f.all(axis=(1, 3)) | anchor_c
-    cols = np.minimum(2 * np.arange(nxc + 1), nx)
-    rows = np.minimum(2 * np.arange(nyc + 1), ny)
-    cxp = np.zeros((2 * nyc, nx + 1))
-    cxp[:ny] = cx
-    cxc = 0.5 * (cxp[0::2, cols] + cxp[1::2, cols])
-    cyp = np.zeros((ny + 1, 2 * nxc))
-    cyp[:, :nx] = cy
-    cyc = 0.5 * (cyp[rows, 0::2] + cyp[rows, 1::2])
-    return cxc, cyc, fixed_c, anchor_c
+    pad_a[:ny, :nx] = lv.active
+    fixed_c = pad_f.reshape(nyc, 2, nxc, 2).all(axis=(1, 3))
+    active_c = pad_a.reshape(nyc, 2, nxc, 2).any(axis=(1, 3))
+    cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
+    _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
+    _interpolation_weights(active_c.astype(np.float64), lv.inv_w)
+    return _level(cxc, cyc, fixed_c, ground_c, active_c)
 
 
-def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray) -> _Level:
-    diag = cx[:, :-1] + cx[:, 1:] + cy[:-1, :] + cy[1:, :]
+def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
+           active: np.ndarray | None = None) -> _Level:
+    faces = cx[:, :-1] + cx[:, 1:] + cy[:-1, :] + cy[1:, :]
+    diag = faces + ground
     free = (~fixed) & (diag > 0)
-    return _Level(np.ascontiguousarray(cx), np.ascontiguousarray(cy),
-                  np.where(free, diag, 1.0), free.astype(np.uint8))
+    if active is None:  # finest level: free, or fixed with a coupling (Dirichlet, not a no-flux obstacle)
+        active = free | (fixed & (faces > 0))
+    return _Level(np.ascontiguousarray(cx), np.ascontiguousarray(cy), np.where(free, diag, 1.0),
+                  free.astype(np.uint8), ground, active, np.ones(fixed.shape))
 
 
 class MultigridPreconditioner:
@@ -156,11 +249,9 @@ class MultigridPreconditioner:
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
-        cx, cy, fixed, anchor = problem.cx, problem.cy, problem.fixed, problem.anchor
-        self.levels = [_level(cx, cy, fixed)]
-        while fixed.size > _COARSEST_CELLS and min(fixed.shape) > 2:
-            cx, cy, fixed, anchor = _coarsen(cx, cy, fixed, anchor)
-            self.levels.append(_level(cx, cy, fixed))
+        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
+        while self.levels[-1].free.size > _COARSEST_CELLS and min(self.levels[-1].free.shape) > 2:
+            self.levels.append(_coarsen(self.levels[-1]))
         self._coarse_inverse()
         self._work = [(np.zeros(lv.diag.shape), np.zeros(lv.diag.shape)) for lv in self.levels]
 
@@ -191,9 +282,9 @@ class MultigridPreconditioner:
         residual(e, f, lv.cx, lv.cy, lv.diag, lv.free, r)
         nxt = self.levels[k + 1]
         fc, ec = self._work[k + 1][1], np.zeros(nxt.diag.shape)
-        nxt.kernels[2](r, fc, nxt.free)
+        nxt.kernels[2](r, fc, nxt.free, lv.inv_w)
         self._cycle(k + 1, fc, ec)
-        prolong(ec, e, lv.free)
+        prolong(ec, e, lv.free, lv.inv_w)
         for _ in range(self.smoothing):
             sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
             sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
