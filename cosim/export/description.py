@@ -7,6 +7,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Iterable
 
+import numpy as np
+
 from cosim.model import Model
 
 
@@ -45,6 +47,12 @@ def check_exportable(model: Model, reserved: Iterable[str] = ()) -> None:
     clash = sorted(set(model.variables) & set(reserved))
     if clash:
         raise ExportError(f"model {model.name!r}: variable name(s) {clash} are reserved by the FMU wrapper")
+
+
+def feedthrough(model: Model) -> np.ndarray:
+    """Boolean (ny, nu): output i depends structurally on input j (from h's Jacobian sparsity,
+    which also works for MX-only models such as grid-field interpolants)."""
+    return np.array(model.h.jac_sparsity(0, 1), dtype=bool).reshape(len(model.outputs), len(model.inputs))
 
 
 def check_generated_c(source: str, model_name: str) -> None:

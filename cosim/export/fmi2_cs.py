@@ -29,7 +29,7 @@ import numpy as np
 from cosim.export.archive import content_token, guid, write_archive
 from cosim.export.compiler import FLAGS, compile_shared, fmi2_platform, platform_binary
 from cosim.export.description import (Experiment, ExportError, check_exportable, check_generated_c, default_experiment,
-                                      identifier, real, to_bytes, unit_definitions)
+                                      feedthrough, identifier, real, to_bytes, unit_definitions)
 from cosim.export.headers import fmi_header_dir
 from cosim.export.loop import Samples
 from cosim.model import Model
@@ -177,8 +177,9 @@ def model_description(model: Model, ident: str, sources: list[str], token: str, 
         variables.append(_scalar_variable(model, layout, name, substep, samples))
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
+    direct = feedthrough(model)
     for i, name in enumerate(model.outputs):
-        deps = [layout.vr(u) + 1 for j, u in enumerate(layout.free_inputs) if model.feedthrough[i, j]]
+        deps = [layout.vr(u) + 1 for j, u in enumerate(layout.free_inputs) if direct[i, j]]
         ET.SubElement(outputs, "Unknown", index=str(layout.vr(name) + 1), dependencies=" ".join(map(str, deps)))
     calculated = [n for n in model.outputs if layout.calculated(n)]
     if calculated:

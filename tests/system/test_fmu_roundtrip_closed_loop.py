@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-import cosim.models
 from cosim.blocks.field_block import FieldBlock
 from cosim.blocks.model_block import ModelBlock
 from cosim.export.description import ExportError
@@ -22,7 +21,7 @@ from cosim.export.fmi2_cs import export_fmi2_cs
 from cosim.export.fmi3_me import export_fmi3_me
 from cosim.export.reference import euler
 from cosim.fused import flatten, fused_step
-from cosim.model import Model, ModelBuilder
+from cosim.model import ModelBuilder
 from cosim.system import System
 
 STEP, N = 0.01, 800
@@ -33,18 +32,9 @@ def centerline() -> ca.Function:
     return ca.Function("centerline", [x, y], [-x + y**2 / 2, ca.SX(1.0) + 0 * x, -y])
 
 
-def pose_robot() -> Model:
-    """fsr_kinematic with its pose as outputs only (its v, omega outputs would feed through)."""
-    fsr = cosim.models.get("fsr_kinematic")
-    x, u, p = (ca.SX.sym(k, len(v)) for k, v in (("x", fsr.states), ("u", fsr.inputs), ("p", fsr.params)))
-    h = ca.Function("h", [x, u, p], [x])
-    variables = [fsr.variables[n] for n in (*fsr.states, *fsr.inputs, *fsr.params)]
-    return Model.from_functions("fsr_pose", fsr.description, variables, fsr.f, h, fsr.states, fsr.equations)
-
-
 @pytest.fixture(scope="module")
 def loop():
-    robot = ModelBlock("robot", pose_robot(), start={"y": -1.0, "theta": np.pi / 2})
+    robot = ModelBlock("robot", "fsr_kinematic", start={"y": -1.0, "theta": np.pi / 2})
     ctrl = ModelBlock("ctrl", "sync_kinematic_fsr", params={"K1": 1.0, "K2": 4.0})
     system = System("loop_7_2", [robot, FieldBlock("field", centerline()), ctrl], [
         ("robot.x", "field.x"), ("robot.y", "field.y"),
@@ -111,3 +101,26 @@ def test_a_loop_casadi_cannot_generate_is_a_clear_error(tmp_path):
     with pytest.raises(ExportError, match=r"model 'implicit'.*cannot generate C code for Newton"):
         export_fmi2_cs(b.build(), tmp_path / "implicit.fmu")
     assert not (tmp_path / "implicit.fmu").exists()
+
+
+GRID = {"name": "grid", "workspace": {"extent": [0, 10, 0, 10], "resolution": 0.5, "start": [2, 2],
+                                      "target": [8, 8],
+                                      "obstacles": [{"type": "circle", "center": [5, 5], "radius": 1.5}]}}
+
+
+def test_grid_field_fmu_matches_its_interpolant(tmp_path):
+    from cosim.fields import load_field
+
+    field = load_field(GRID)
+    assert field.function.is_a("MXFunction")  # a bspline interpolant: no SX form
+    points = [(2.0, 2.0), (3.3, 7.1), (7.9, 2.6)]
+    for export in (export_fmi2_cs, export_fmi3_me):
+        path = export(field_model(field, "grid_field"), tmp_path / f"grid_{export.__name__}.fmu")
+        assert validate_fmu(str(path)) == []
+        for x, y in points:
+            result = fmpy.simulate_fmu(str(path), stop_time=0.1, output_interval=0.1, start_values={"x": x, "y": y},
+                                       output=["V", "gx", "gy"], **({"solver": "Euler", "step_size": 0.1}
+                                                                   if export is export_fmi3_me else {}))
+            expected = [float(v) for v in field.function(x, y)]
+            assert [result[k][-1] for k in ("V", "gx", "gy")] == pytest.approx(expected, rel=1e-12, abs=1e-14)
+    assert max(abs(float(g)) for x, y in points for g in field.function(x, y)[1:]) > 1e-3  # a real gradient
