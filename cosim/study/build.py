@@ -16,6 +16,8 @@ import difflib
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from pydantic import ValidationError
+
 from cosim.study import schema as S
 from cosim.study.expressions import Expression, ExpressionError
 from cosim.study.schema import LoadedStudy, StudyConfig
@@ -93,9 +95,12 @@ def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:
             signals[name] = spec
     sim = cfg.simulation
     if v.simulation is not None:
-        sim = sim.model_copy(update={k: val for k, val in v.simulation.model_dump(exclude_none=True).items()})
-        if v.simulation.quick is not None:
-            sim = sim.model_copy(update={"quick": v.simulation.quick})
+        merged = {**sim.model_dump(), **v.simulation.model_dump(exclude_none=True)}
+        try:
+            sim = S.SimulationSpec.model_validate(merged)
+        except ValidationError as exc:
+            raise loaded.error(("variants", variant, "simulation"), exc.errors()[0]["msg"].removeprefix("Value error, ")) \
+                from None
     return cfg.model_copy(update={"blocks": blocks, "signals": signals, "simulation": sim})
 
 
@@ -251,6 +256,11 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
             pairs.append([f"{sname}.y_{ch}", target])
             pair[1] = f"{sname}.u_{ch}"
             sources[target] = f"{sname}.y_{ch}"
+    if cfg.simulation.fused:
+        foreign = [n for n, b in blocks.items() if not b.is_native]
+        if foreign:
+            raise loaded.error(("simulation", "fused"), f"block(s) {', '.join(foreign)} have no symbolic form (FMUs): "
+                               "set fused: false")
     try:
         system = System(cfg.name.replace(".", "_") or "study", list(blocks.values()), [f"{a} -> {b}" for a, b in pairs])
     except (CompositionError, ValueError) as exc:

@@ -83,6 +83,20 @@ def _simulate(built: Built, quick: bool) -> tuple[pd.DataFrame, str | None]:
     return result.frame, result.stopped
 
 
+def with_relative_limits(loaded: LoadedStudy, variant: str, fields: dict[str, Any], built: Built,
+                         quick: bool = False) -> tuple[Built, dict[str, Any]]:
+    """``built`` rebuilt with each relative saturation's limits C * max_t |u| taken from a
+    reference run without those saturations (eq 58); also returns the peaks and limits."""
+    ref = build_system(loaded, variant, fields, without=tuple(built.relative))
+    frame, _ = _simulate(ref, quick)
+    limits, notes = {}, {}
+    for name, s in built.relative.items():
+        peak = float(np.abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
+        limits[name] = s.relative * peak  # eq 58: T_m = C * max(max_t |T_R|, max_t |T_L|)
+        notes[name] = {"unsaturated_peak": peak, "C": s.relative, "limit": limits[name]}
+    return build_system(loaded, variant, fields, limits=limits), notes
+
+
 def _robots(cfg: S.StudyConfig, columns: list[str]) -> list[str]:
     if cfg.outputs.robots is not None:
         return list(cfg.outputs.robots)
@@ -121,19 +135,11 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
     planner = PlannerPaths()
     runs: dict[str, Run] = {}
     notes: dict[str, Any] = {}
-    total = sum(1 + bool(b.relative) for b in built.values())
-    with tqdm(total=total, desc=cfg.name, unit="run", delay=1.0) as bar:
+    with tqdm(total=len(built), desc=cfg.name, unit="run", delay=1.0) as bar:
         for v, b in built.items():
-            if b.relative:  # eq 58: T_m = C * max_t |T| of the unsaturated run
-                ref = build_system(loaded, v, fields[v], without=tuple(b.relative))
-                frame, _ = _simulate(ref, quick)
-                bar.update(1)
-                limits = {}
-                for name, s in b.relative.items():
-                    peak = float(np.abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
-                    limits[name] = s.relative * peak  # eq 58
-                    notes.setdefault(v, {})[name] = {"unsaturated_peak": peak, "C": s.relative, "limit": limits[name]}
-                b = built[v] = build_system(loaded, v, fields[v], limits=limits)
+            if b.relative:
+                b, notes[v] = with_relative_limits(loaded, v, fields[v], b, quick)
+                built[v] = b
             frame, stopped = _simulate(b, quick)
             bar.update(1)
             if stopped:

@@ -55,7 +55,6 @@ def _expression(text: str) -> str:
     return text
 
 
-Ref = Annotated[str, Field(description="block.variable")]
 
 
 # -- blocks --------------------------------------------------------------------------------
@@ -170,6 +169,12 @@ class SimulationSpec(_Strict):
             raise ValueError(f"step {self.step} exceeds stop_time {self.stop_time}")
         if self.quick and self.quick.stop_time > self.stop_time:
             raise ValueError("quick.stop_time must not exceed stop_time")
+        if self.master == "variable" and self.fused:
+            raise ValueError("master 'variable' steps block by block: set fused: false")
+        if self.master != "variable":
+            for what, stop in (("stop_time", self.stop_time), ("quick.stop_time", self.quick and self.quick.stop_time)):
+                if stop and abs(round(stop / self.step) * self.step - stop) > 1e-9 * max(1.0, stop):
+                    raise ValueError(f"{what} {stop:g} is not a whole number of steps {self.step:g}")
         return self
 
 

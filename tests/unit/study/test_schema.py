@@ -166,3 +166,13 @@ def test_check_window_after_the_run_is_an_error(study_text):
     prepare(loaded)  # fine for the full run (2 s) ...
     with pytest.raises(StudyError, match="quick"):
         prepare(loaded, quick=True)  # ... but not for the quick one (1.6 s)
+
+
+def test_simulation_settings_are_checked(study_text):
+    err = _error(study_text.replace("  fused: true\n", "  fused: true\n  master: variable\n"))
+    assert err.path == ("simulation",) and "fused: false" in str(err)
+    err = _error(study_text.replace("stop_time: 2.0", "stop_time: 2.005"))
+    assert "whole number of steps" in str(err)
+    text = study_text + "variants:\n  long:\n    simulation: {stop_time: 2.001}\n"
+    err = _error(text, build=True)
+    assert err.path == ("variants", "long", "simulation") and "whole number" in str(err)
