@@ -54,9 +54,9 @@ def field_function(field: Any) -> ca.Function:
     return fun
 
 
-def _role(model: Model, role: str, value: Role, x: ca.SX, p: ca.SX) -> ca.SX:
+def _role(model: Model, role: str, value: Role, x: Any, p: Any) -> Any:
     if isinstance(value, (int, float)):
-        return ca.SX(float(value))
+        return float(value)
     if value in model.states:
         return x[model.states.index(value)]
     if value in model.params:
@@ -96,12 +96,19 @@ def custom(target: Any, xi_of: Callable[[dict[str, ca.SX]], ca.SX], name: str = 
 def _build(name: str, target: Any, field: Any, roles: Mapping[str, Role], xi_of) -> Lyapunov:
     model = as_model(target)
     fun = field_function(field)
-    x = ca.SX.sym("x", len(model.states))
-    u = ca.SX.sym("u", len(model.inputs))
-    p = ca.SX.sym("p", len(model.params))
+    try:  # SX when the field allows it; grid fields (interpolants) need MX
+        return _build_with(ca.SX, name, model, fun, roles, xi_of)
+    except RuntimeError:
+        return _build_with(ca.MX, name, model, fun, roles, xi_of)
+
+
+def _build_with(sym: Any, name: str, model: Model, fun: ca.Function, roles: Mapping[str, Role], xi_of) -> Lyapunov:
+    x = sym.sym("x", len(model.states))
+    u = sym.sym("u", len(model.inputs))
+    p = sym.sym("p", len(model.params))
     r = {k: _role(model, k, v, x, p) for k, v in roles.items()}
     V, gx, gy = fun(r["x"], r["y"])
-    g0 = ca.SX.sym("g0", 2)  # the guidance vector with its direction frozen (the paper's eq 24/53)
+    g0 = sym.sym("g0", 2)  # the guidance vector with its direction frozen (the paper's eq 24/53)
     frozen = xi_of(r, V, heading_error(r["theta"], g0[0], g0[1]))
     f = model.f(x, u, p)
     g = ca.vertcat(gx, gy)

@@ -247,3 +247,21 @@ def test_eq21_xdot_form_of_eta1_breaks_prop5_for_a_backing_robot():
     xidot = ca.Function("xidot", [X], [ca.jtimes(xi, X, f)])
     v0 = -0.8
     assert float(xidot([0, 0, np.pi - 1e-9, v0, 0])) == pytest.approx(K1 * M * v0**2, rel=1e-6)
+
+
+def test_grid_field_through_an_interpolant_needs_mx_and_agrees_with_the_formula():
+    """A sampled field (B-spline interpolant, MX only) gives the same dXi/dt as the formula it samples."""
+    import casadi as ca
+
+    xs = ys = np.linspace(-3, 3, 61)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    spline = ca.interpolant("V", "bspline", [xs, ys], (-X + Y**2 / 2).ravel(order="F"))
+    x, y = ca.MX.sym("x"), ca.MX.sym("y")
+    Vxy = spline(ca.vertcat(x, y))
+    gxy = -ca.gradient(Vxy, ca.vertcat(x, y))
+    grid = ca.Function("grid", [x, y], [Vxy, gxy[0], gxy[1]])
+    m = closed_loop("ddr_dynamic", "sync_dynamic_ddr", centerline())
+    exact, sampled = ly.prop5(m, centerline(), **DYN), ly.prop5(m, grid, **DYN)
+    s = np.array([0.5, -0.7, 1.2, 0.4, -0.3])
+    assert float(sampled.xidot(s, [], m.p0)) == pytest.approx(float(exact.xidot(s, [], m.p0)), abs=1e-6)
+    assert float(sampled.rotation(s, [], m.p0)) == pytest.approx(float(exact.rotation(s, [], m.p0)), abs=1e-6)
