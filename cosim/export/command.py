@@ -1,4 +1,4 @@
-"""``cosim export NAME --fmi 3 --kind me | --fmi 2 --kind cs [--out PATH]``."""
+"""``cosim export NAME [--fmi 3 --kind me | --fmi 2 --kind cs] [--variant V] [--out PATH]``."""
 
 from __future__ import annotations
 

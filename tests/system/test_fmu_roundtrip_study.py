@@ -103,3 +103,18 @@ def test_relative_saturation_variant_gets_the_eq58_limit(tmp_path):
     assert np.max(np.abs(got - want)) < 1e-6 * np.max(np.abs(want))
     limit = np.max(np.abs(got[:, 3:]))
     assert limit == pytest.approx(0.15 * peak, rel=1e-12)  # the saturation binds at C * peak
+
+
+@pytest.mark.parametrize("study", [STUDY, NOISY])
+def test_export_ssp_of_a_study_runs_in_fmpy(tmp_path, study, capsys):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from cosim.cli import main
+
+    out = tmp_path / "study.ssp"
+    assert main(["export-ssp", str(study), "--out", str(out)]) == 0
+    assert "FMI 2 CS FMUs" in capsys.readouterr().out
+    result = simulate_ssp(str(out), stop_time=3.0, step_size=0.01)
+    assert result["robot.y"][0] == -1.0 and result["robot.y"][-1] > -0.9  # heads for the centerline
+    assert main(["export-ssp", str(study), "--variant", "nonexistent", "--out", str(tmp_path / "x.ssp")]) == 2
+    assert not (tmp_path / "x.ssp").exists()

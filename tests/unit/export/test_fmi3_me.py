@@ -14,7 +14,8 @@ from fmpy.validation import validate_fmu
 
 import cosim.models
 from cosim.export.description import ExportError
-from cosim.export.fmi3_me import export_fmi3_me, patch_event_indicators
+from cosim.export.description import Experiment
+from cosim.export.fmi3_me import export_fmi3_me, fix_description, patch_event_indicators
 from cosim.export.reference import euler
 from cosim.model import ModelBuilder
 
@@ -149,3 +150,11 @@ def test_directional_derivatives_match_casadi_jacobians(built, name):
         np.testing.assert_allclose(got, jac[:, j], rtol=1e-12, atol=1e-12)
     assert np.any(jac != 0)
     fmu.freeInstance()
+
+
+def test_array_variables_from_casadi_are_refused():
+    xml = (b'<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t"><ModelVariables>'
+           b'<Float64 name="q" valueReference="1"><Dimension start="3"/></Float64>'
+           b'</ModelVariables><ModelStructure/></fmiModelDescription>')
+    with pytest.raises(ExportError, match="model 'precise': CasADi exported array variable 'q'"):
+        fix_description(xml, precise_model(), Experiment())
