@@ -67,7 +67,7 @@ class Linearization(control.StateSpace):
         self.xdot = np.asarray(xdot, dtype=float).ravel()
         self.time = time
 
-    def report(self, states: Sequence[str] | None = None, tolerance: float = 1e-9) -> Any:
+    def report(self, states: Sequence[str] | str | None = None, tolerance: float = 1e-9) -> Any:
         """The :func:`cosim.stability.stability_report` of this linearization."""
         from cosim.stability import stability_report
 

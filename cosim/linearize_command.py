@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from cosim.linearize import Linearization, LinearizationError, linearize, study_system
-from cosim.stability import decoupled_states, stability_report
+from cosim.stability import stability_report
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -113,12 +113,7 @@ def run(args: argparse.Namespace) -> int:
             target, result = _study_run(args.study, args.variant, time)
         lin = linearize(target, at=time if result is not None else values, trajectory=result,
                         inputs=_split(args.inputs), outputs=_split(args.outputs))
-        if args.states == "auto":
-            states = [s for s in lin.state_labels if s not in decoupled_states(lin)] or None
-        elif args.states == "all":
-            states = None
-        else:
-            states = _split(args.states)
+        states = {"auto": "auto", "all": None}.get(args.states, _split(args.states))
         report = stability_report(lin, states=states)
     except (LinearizationError, StudyError, KeyError) as exc:
         print(f"cosim linearize: {exc}", file=sys.stderr)

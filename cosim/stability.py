@@ -96,14 +96,18 @@ def decoupled_states(lin: Linearization, tol: float = 1e-12) -> tuple[str, ...]:
     return tuple(n for n, col in zip(lin.state_labels, lin.A.T) if np.all(np.abs(col) <= tol))
 
 
-def stability_report(lin: Linearization, states: Sequence[str] | None = None, reason: str | None = None,
+def stability_report(lin: Linearization, states: Sequence[str] | str | None = None, reason: str | None = None,
                      tolerance: float = 1e-9) -> StabilityReport:
-    """Judge the eigenvalues of the ``states`` block of ``lin.A`` (default: all states).
+    """Judge the eigenvalues of the ``states`` block of ``lin.A``: a list, None (all states) or
+    "auto" (all but :func:`decoupled_states`, e.g. x along the centerline).
 
     Raises LinearizationError when an excluded state feeds into a judged one (the
     subset's eigenvalues would not be eigenvalues of A).
     """
     names = list(lin.state_labels)
+    if states == "auto":
+        free = decoupled_states(lin)
+        states = [n for n in names if n not in free] or None
     judged = list(names if states is None else states)
     for n in judged:
         if n not in names:

@@ -24,17 +24,18 @@ from cosim.lyapunov import Lyapunov, MonotonicityReport, as_model, check_decreas
 from cosim.stability import StabilityReport, stability_report
 
 
-def _report(system: Any, at: Any, trajectory: Any, states: Sequence[str] | None,
+def _report(system: Any, at: Any, trajectory: Any, states: Sequence[str] | str | None,
             params: Mapping[str, float] | None, tolerance: float) -> StabilityReport:
     lin = linearize(system, at=at, trajectory=trajectory, params=params)
     return stability_report(lin, states=states, tolerance=tolerance)
 
 
 def assert_hurwitz(system: Any, at: Mapping[str, float] | float | None = None, *, trajectory: Any = None,
-                   states: Sequence[str] | None = None, params: Mapping[str, float] | None = None,
+                   states: Sequence[str] | str | None = None, params: Mapping[str, float] | None = None,
                    tolerance: float = 1e-9) -> StabilityReport:
     """Assert that the judged ``states`` block of the linearization at ``at`` has all eigenvalues
-    with real part < -tolerance (``states`` must not depend on the others; see stability_report)."""
+    with real part < -tolerance. ``states``: a list (must not depend on the others), None (all),
+    or "auto" (all but the states nothing depends on); see :func:`cosim.stability.stability_report`."""
     rep = _report(system, at, trajectory, states, params, tolerance)
     if not rep.hurwitz:
         unstable = [z for z in rep.eigenvalues if z.real >= -tolerance]
@@ -44,7 +45,7 @@ def assert_hurwitz(system: Any, at: Mapping[str, float] | float | None = None, *
 
 
 def assert_not_hurwitz(system: Any, at: Mapping[str, float] | float | None = None, *, trajectory: Any = None,
-                       states: Sequence[str] | None = None, params: Mapping[str, float] | None = None,
+                       states: Sequence[str] | str | None = None, params: Mapping[str, float] | None = None,
                        tolerance: float = 1e-9) -> StabilityReport:
     """Assert that some judged eigenvalue has real part >= -tolerance (e.g. paper 7.5 without damping)."""
     rep = _report(system, at, trajectory, states, params, tolerance)

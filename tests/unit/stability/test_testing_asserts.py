@@ -79,3 +79,10 @@ def test_custom_candidate_on_a_system_and_argument_errors():
     other = closed_loop("ddr_kinematic", "sync_kinematic_ddr", centerline())
     with pytest.raises(ValueError, match="built on states"):
         assert_lyapunov_decreasing(other, xi, states=np.zeros((1, 3)))
+
+
+def test_auto_states_leave_out_what_nothing_depends_on():
+    rep = assert_hurwitz(paper_loop(2.0), at=AT, states="auto")
+    assert rep.judged == tuple(CONSTRAINED) and rep.excluded == ("robot.x",)
+    with pytest.raises(AssertionError, match="not Hurwitz"):
+        assert_hurwitz(paper_loop(0.0), at={**AT, "robot.v": 1.0}, states="auto")
