@@ -272,3 +272,56 @@ def deviation(path: np.ndarray, reference: np.ndarray) -> np.ndarray:
 def prop2_bound(K1: float, K2: float, C_m: float, delta_theta0: float) -> float:
     """The deviation bound (K1/K2) C_m |delta theta(0)| of eq 40."""
     return K1 / K2 * C_m * abs(delta_theta0)  # eq 40
+
+
+@dataclass(frozen=True)
+class DeviationReport:
+    """Prop 2 along a kinematic run: delta(t) against the bound of eq 40."""
+
+    times: np.ndarray
+    delta: np.ndarray
+    bound: float
+    C_m: float  # max |grad V| over the robot's and the planner's paths (eq 37)
+    delta_theta0: float
+
+    @property
+    def delta_max(self) -> float:
+        return float(np.max(self.delta))
+
+    @property
+    def at(self) -> float:
+        """Time of the largest deviation."""
+        return float(self.times[int(np.argmax(self.delta))])
+
+    @property
+    def holds(self) -> bool:
+        return self.delta_max <= self.bound
+
+    def __str__(self) -> str:
+        return (f"Prop 2 (eq 40): max delta = {self.delta_max:.4g} at t = {self.at:.4g}, bound (K1/K2) C_m "
+                f"|dtheta(0)| = {self.bound:.4g} (C_m = {self.C_m:.4g}, dtheta(0) = {self.delta_theta0:.4g}): "
+                f"{'holds' if self.holds else 'VIOLATED'}")
+
+
+def check_prop2(field: Any, trajectory: Any, K1: float, K2: float, *, x: str = "x", y: str = "y",
+                theta: str = "theta") -> DeviationReport:
+    """delta(t) = distance from the robot's position to the planner's gradient-flow path from the
+    robot's start (eq 2), against (K1/K2) C_m |delta theta(0)| (eq 40)."""
+    frame = trajectory_frame(trajectory)
+    t = frame["time"].to_numpy(dtype=float)
+    path = frame[[x, y]].to_numpy(dtype=float)
+    fun = field_function(field)
+    _, gx0, gy0 = (float(v) for v in fun(path[0, 0], path[0, 1]))
+    dth0 = float(heading_error(float(frame[theta].iloc[0]), gx0, gy0))
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    duration = 2.0 * max(K1, 1.0) * (t[-1] - t[0])
+    for _ in range(5):  # long enough to cover the robot's path (or converged to a target)
+        ref = planner_path(fun, (path[0, 0], path[0, 1]), duration)
+        end_speed = float(np.hypot(*(float(v) for v in fun(ref[-1, 0], ref[-1, 1])[1:])))
+        if np.sum(np.linalg.norm(np.diff(ref, axis=0), axis=1)) >= 1.2 * length or end_speed < 1e-6:
+            break
+        duration *= 2
+    points = np.vstack([path, ref])
+    speeds = np.hypot(*np.asarray(fun.map(len(points))(points[:, 0][None], points[:, 1][None])[1:])[:, 0])
+    C_m = float(np.max(speeds))
+    return DeviationReport(t, deviation(path, ref), prop2_bound(K1, K2, C_m, dth0), C_m, dth0)

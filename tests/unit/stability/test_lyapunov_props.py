@@ -169,13 +169,12 @@ def test_xi_along_7_5_undamped_rises_by_a_lot():
 def _deviation(field, start, K1, K2, stop=12.0):
     m = closed_loop("ddr_kinematic", "sync_kinematic_ddr", field, ctrl_params={"K1": K1, "K2": K2},
                     start=dict(zip(("x", "y", "theta"), start)))
-    df = simulate(m, stop, samples=601)
-    path = df[["robot.x", "robot.y"]].to_numpy()
-    ref = ly.planner_path(field, start[:2], 3 * K1 * stop, samples=3001)
-    g = _guidance(field, *start[:2])
-    dth0 = _wrap(np.arctan2(g[1], g[0]) - start[2])
-    gs = np.array([_guidance(field, *q) for q in np.vstack([path, ref])])
-    return ly.deviation(path, ref).max(), ly.prop2_bound(K1, K2, np.hypot(*gs.T).max(), dth0)
+    rep = ly.check_prop2(field, simulate(m, stop, samples=601), K1, K2, **POSE)
+    g = _guidance(field, *start[:2])  # independent: dtheta(0) and the bound by hand
+    assert rep.delta_theta0 == pytest.approx(_wrap(np.arctan2(g[1], g[0]) - start[2]), abs=1e-12)
+    assert rep.bound == pytest.approx(K1 / K2 * rep.C_m * abs(rep.delta_theta0))
+    assert rep.C_m >= np.linalg.norm(g)
+    return rep.delta_max, rep.bound
 
 
 def test_planner_path_and_deviation_against_closed_form():
@@ -202,7 +201,7 @@ def test_prop2_fails_for_an_aligned_start_on_a_curved_field():
     direction (eq 33-34 drop d/dt arg(-grad V)). On the centerline the flow lines curve: a robot
     starting aligned lags the turning field and leaves the planner's path (0.086 for K1 = 1, K2 = 4)."""
     dmax, bound = _deviation(centerline(), (0.0, -1.0, np.pi / 4), 1.0, 4.0)
-    assert bound == 0.0 and dmax == pytest.approx(0.0864, abs=5e-4)
+    assert bound < 1e-15 and dmax == pytest.approx(0.0864, abs=5e-4)
     dmax10, _ = _deviation(centerline(), (0.0, -1.0, np.pi / 4), 1.0, 10.0)
     assert dmax10 < dmax / 2  # it still shrinks with K2, as the proposition's conclusion says
     dmax_u, _ = _deviation(uniform_direction(0.3), (0.0, 0.0, 0.3), 1.0, 4.0)
@@ -265,3 +264,12 @@ def test_grid_field_through_an_interpolant_needs_mx_and_agrees_with_the_formula(
     s = np.array([0.5, -0.7, 1.2, 0.4, -0.3])
     assert float(sampled.xidot(s, [], m.p0)) == pytest.approx(float(exact.xidot(s, [], m.p0)), abs=1e-6)
     assert float(sampled.rotation(s, [], m.p0)) == pytest.approx(float(exact.rotation(s, [], m.p0)), abs=1e-6)
+
+
+def test_prop2_report_text_and_a_planner_path_long_enough_for_a_fast_robot():
+    m = closed_loop("ddr_kinematic", "sync_kinematic_ddr", centerline(), ctrl_params={"K1": 4.0, "K2": 4.0},
+                    start={"y": -1.0, "theta": np.pi / 4})
+    df = simulate(m, 10.0, samples=501)
+    rep = ly.check_prop2(centerline(), df, 4.0, 4.0, **POSE)
+    assert "VIOLATED" in str(rep) and rep.delta_max == pytest.approx(0.30065, abs=1e-3)
+    assert rep.delta[-1] < 1e-3  # the robot, 4x faster than the planner's flow, is still beside its path at x = 40
