@@ -13,6 +13,7 @@ parameters, fields, variants, metrics), so a bad study fails before anything run
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -62,9 +63,20 @@ def build_fields(loaded: LoadedStudy, variant: str = "base", cache: dict | None 
             try:
                 cache[key] = load_field(loaded.base / spec) if isinstance(spec, str) else load_field(spec, base=loaded.base)
             except Exception as exc:  # the field loader's own validation error, re-anchored at our line
-                raise loaded.error(path, f"field {name!r}: {exc}") from None
+                raise loaded.error(path + _field_key(str(exc), spec), f"field {name!r}: {exc}") from None
         out[name] = cache[key]
     return out
+
+
+def _field_key(message: str, spec: Any) -> tuple:
+    """The key path inside an inline field spec named by a field loader message ("key 'a.b.0'")."""
+    from cosim.study.schema import _data_path
+
+    found = re.search(r"key '([^']*)'", message)
+    if not found or not isinstance(spec, dict):
+        return ()
+    loc = tuple(int(p) if p.isdigit() else p for p in found.group(1).split(".") if p)
+    return _data_path(loc, spec)
 
 
 def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:

@@ -13,6 +13,11 @@ description: >
   obstacle; with C = 0.002 it still reaches the target along nearly the same path; the
   second environment also works (its path is longer: that run lasts 140 s). "Almost identical" is checked as delta_m <= 0.5 m (1 %
   of the workspace).
+  Found (full run): base and complex environments reproduced (0.18 m from the target,
+  delta_m 0.24 and 0.34 m, never in an obstacle). Saturation C = 0.002 is not: our
+  unsaturated peak is 1.46 N m (paper 0.103 N m), the limit 0.0029 N m gives the 1 kg
+  robot at most 0.006 m/s^2; it is 32 m from the target at 100 s, delta_m = 4.2 m, and it
+  cannot turn in time and drifts into the first obstacle (669 samples inside).
 
 field: ../fields/cluttered_7_10.yaml
 

@@ -9,6 +9,8 @@ description: >
   converge to y = 0 heading at each other. The conflict-free check (the robots stay at
   least 1 m apart, the robots' width W = 1) is expected to fail until the conflict
   resolving field lands; each robot's own tracking is checked too.
+  Found: as expected the robots meet head on (minimum distance 0.006 m); each tracks its
+  own centerline (|y| < 1e-9 after 12 s).
 
 fields:
   east: {type: centerline, speed: 1.0, gain: 1.0, direction: 1}

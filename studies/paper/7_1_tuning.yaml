@@ -17,6 +17,10 @@ description: >
   Base run K1 = 1, K2 = 4 (figures 19-21): converges without overshoot. Variant
   k1_4, K1 = K2 = 4 (figures 16-18): spirals in, the heading turning through more than a
   full turn and x and y crossing their target values and coming back.
+  Found (full run): K1 = 1 reaches the target (0.001 m at 8 s) but passes it by about
+  1 cm in x and y (0.0105 and 0.0115 m, so the 1 cm "no overshoot" checks fail by a
+  hair); K1 = K2 = 4 spirals in (the heading turns through 91 rad, x and y overshoot by
+  0.21 and 0.25 m) but still circles 5 cm from the target at 8 s (the check asks 1 cm).
 
 field:
   type: formula

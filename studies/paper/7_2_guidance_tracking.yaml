@@ -5,6 +5,7 @@ description: >
   theta = pi/2 (as in 7.1). The figure's field is not given numerically: we use
   V = -x + y^2/2, i.e. -grad V = (1, -y) (speed 1 along +x, unit pull to y = 0).
   Claims: y -> 0, the x speed becomes constant (1, the field's speed), the y speed -> 0.
+  Found: all claims reproduced (|y| < 3e-8 after 10 s, x speed 1, y speed < 5e-8).
 
 field:
   type: centerline

@@ -9,6 +9,8 @@ description: >
   Variant parameter_error: no noise or saturation; the plant has L = 1, r = 1 and the
   controller assumes L = 0.5, r = 1.5 (a parameter_error signal on the controller).
   Claims: the robot still moves along the centerline at a constant speed.
+  Found: both claims reproduced: with noise and saturation |y| <= 0.003 after 15 s at
+  x speed 0.5; with the parameter errors |y| <= 4e-5 after 15 s.
 
 field:
   type: centerline

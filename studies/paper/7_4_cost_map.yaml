@@ -10,6 +10,12 @@ description: >
   heading is no longer aligned).
   Claims: the robot's path and the planner's path are almost identical; the path moves
   mainly through bright (better-than-average) cells rather than along the straight line.
+  Found: the robot never enters the forbidden region, reaches the target (0.38 m at
+  120 s) and its path's mean fitness beats the straight line's by 0.08; but its path is
+  not almost identical to the planner's: delta_m = 3.2 m (bound 0.5 m), where the
+  planner path turns sharply near the map's left edge and the robot (K2 = 4, speed 1)
+  cuts the corner; the aligned start only makes delta theta(0) = 0 (Prop 2 assumes a
+  uniform field direction, which this field is not).
 
 field: ../fields/costmap.yaml
 

@@ -7,6 +7,8 @@ description: >
   KD1 = KD2 = 0 (figure 37). The paper gives no M and I: we use M = 1 kg and
   I = M W^4 / (8 r^2) = 0.125 kg m^2, which gives eq 12's factor 4 r / (M W^3).
   Claims: the kinematic robot converges to the centerline; the dynamic one does not.
+  Found: reproduced: the kinematic DDR tracks (|y| < 3e-8 after 10 s); the dynamic one
+  oscillates with a growing amplitude (|y| up to 0.87 m after 10 s, x stalls near 1 m).
 
 field:
   type: centerline

@@ -5,6 +5,11 @@ description: >
   W = r = 1. Centerline field V = -x + y^2/2, start (0, -1), theta = pi/2. The paper
   gives no M and I: M = 1 kg, I = M W^4 / (8 r^2) = 0.125 kg m^2 (eq 12's factor).
   Claim: the damping stabilizes the system, a well-behaved convergence to the centerline.
+  Found: y converges (settling time 10.4 s, |y| < 7e-5 after 25 s), but the speed
+  settles at 1/3 of the field's: with eta1 = 1, eq 19-20 give vdot = K1 (|grad V| - v) -
+  KD1 v, zero at v = K1 |grad V| / (K1 + KD1), so eq 14's |Xdot - Xdot_r| -> 0 does not
+  hold with omni-directional damping (the check fails by 0.67). Directional damping (7.7)
+  vanishes once the robot is aligned, and there the speed reaches the field's.
 
 field:
   type: centerline

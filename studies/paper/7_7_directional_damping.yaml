@@ -7,6 +7,8 @@ description: >
   Claims: converges, clearly faster than 7.6; the paper reports the rate of convergence
   increased by almost a factor of three: checked as the ratio of the settling times of y
   (|y| <= 0.02) of the omni run to the directional run.
+  Found: reproduced: y settles in 3.52 s against 10.37 s with omni damping, a ratio of
+  2.95; the speed reaches the field's (1) within 3e-10.
 
 field:
   type: centerline

@@ -7,6 +7,8 @@ description: >
   direction +x is 90 degrees away).
   Claims: the robot backs (negative tangential velocity) while turning, then moves in
   accordance with the guidance field (on the centerline at the field's speed).
+  Found: reproduced: v < 0 for 0.72 s, then |y| < 7e-5 and |delta theta| < 8e-5 after
+  25 s at v = 1.
 
 field:
   type: centerline

@@ -13,6 +13,12 @@ description: >
   Claims: noise has minimal impact; 85 % saturation still converges, a little slower;
   at 95 % the quality of the response changes abruptly (we check that its settling time
   is at least twice the reference's).
+  Found (full run): our unsaturated peak torque is 0.89 N m (paper 2.8), so (-0.5, 0.5)
+  is 44 % saturation and (-0.15, 0.15) 83 %. Noise: |y| stays up to 0.094 m after 30 s
+  (the 0.05 m "minimal impact" check fails). (-0.5, 0.5): converges, settling 1.07 times
+  slower. (-0.15, 0.15): converges, 1.70 times slower (the "degrades" check asks 2x and
+  fails). eq 58 C = 0.15 (85 %): converges, 2.2 times slower; C = 0.05 (95 %): never
+  settles (|y| up to 3.2 m after 30 s), the abrupt change the paper reports.
 
 field:
   type: centerline

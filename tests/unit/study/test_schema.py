@@ -140,8 +140,11 @@ def test_saturation_needs_consistent_limits(study_text):
 
 
 def test_field_errors_are_anchored(study_text):
-    err = _error(study_text.replace("  speed: 1.0\n", "  sped: 1.0\n"), build=True)
-    assert err.path == ("field",) and "sped" in str(err)
+    text = study_text.replace("  speed: 1.0\n", "  sped: 1.0\n")
+    err = _error(text, build=True)
+    assert err.path == ("field", "sped") and err.line == _line(text, "sped") and "not permitted" in str(err)
+    err = _error(study_text.replace("  type: centerline", "  type: centreline"), build=True)
+    assert err.path == ("field",) and "centreline" in str(err)
 
 
 def test_variant_overrides_apply(study_text):
