@@ -110,3 +110,14 @@ def test_point_target_linearization_is_singular():
     m = closed_loop("ddr_kinematic", "sync_kinematic_ddr", point_attractor((1.0, 0.0), eps=0.0))
     with pytest.raises(LinearizationError, match="not finite.*singular"):
         linearize(m, at={"robot.x": 1.0, "robot.y": 0.0})
+
+
+@pytest.mark.parametrize("KD1,KD2", [(0.0, 2.0), (2.0, 0.0), (0.5, 0.5), (0.5, 0.2), (0.0, 0.9), (0.0, 1.1)])
+def test_centerline_stability_is_routh_KD2_above_steady_speed(KD1, KD2):
+    """Along the centerline the (y, theta, omega) loop is s^3 + KD2 s^2 + K2 s + K2 v* with
+    v* = K1/(K1 + KD1) (omni): Hurwitz iff KD2 > v*. So 7.5 diverges for want of heading damping
+    KD2, and Prop 5's KD1 > K1 is not what local stability needs (KD1 = 0.5 < K1 with KD2 = 0.5 > 1/3 is stable)."""
+    m = closed_loop("ddr_dynamic", "sync_dynamic_ddr", centerline(), ctrl_params={"KD1": KD1, "KD2": KD2})
+    v = 1.0 / (1.0 + KD1)
+    rep = stability_report(linearize(m, at={"robot.v": v}), states="auto")
+    assert rep.hurwitz == (KD2 > v)
