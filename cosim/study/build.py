@@ -129,7 +129,8 @@ def _variant_path(loaded: LoadedStudy, variant: str, *path: Any) -> tuple:
 
 
 def _model_block(loaded: LoadedStudy, variant: str, name: str, spec: S.BlockSpec,
-                 errors: Mapping[str, float]) -> Any:
+                 errors: Mapping[str, tuple[str, float]]) -> Any:
+    """A ModelBlock; ``errors`` maps parameter -> (parameter_error signal, value)."""
     import cosim.models
     from cosim.blocks.model_block import ModelBlock
 
@@ -144,19 +145,24 @@ def _model_block(loaded: LoadedStudy, variant: str, name: str, spec: S.BlockSpec
                 raise loaded.error(_variant_path(loaded, variant, "blocks", name, what, key),
                                    f"model {spec.model!r} has no {what[:-1] if what != 'start' else 'state'} "
                                    f"{key!r}{_hint(key, list(known))}")
-    params = {**spec.parameters, **errors}
+    for key, (signal, _) in errors.items():
+        if key not in model.params:
+            raise loaded.error(_variant_path(loaded, variant, "signals", signal, "parameters", key),
+                               f"model {spec.model!r} has no parameter {key!r}{_hint(key, list(model.params))}")
+    params = {**spec.parameters, **{k: v for k, (_, v) in errors.items()}}
     return ModelBlock(name, model, params=params, start=spec.start, inputs=spec.inputs, substeps=spec.substeps)
 
 
-def _fmu_block(loaded: LoadedStudy, name: str, spec: S.BlockSpec, errors: Mapping[str, float]) -> Any:
+def _fmu_block(loaded: LoadedStudy, name: str, spec: S.BlockSpec, errors: Mapping[str, tuple[str, float]]) -> Any:
+    """An FMUBlock (the FMU checks the names of parameters, starts and inputs)."""
     from cosim.blocks.fmu_block import FMUBlock
 
     path = loaded.base / spec.fmu
     if not path.is_file():
         raise loaded.error(("blocks", name, "fmu"), f"no FMU file {str(path)!r}")
     try:
-        return FMUBlock(name, path, params={**spec.parameters, **errors}, start=spec.start, inputs=spec.inputs,
-                        substeps=spec.substeps)
+        return FMUBlock(name, path, params={**spec.parameters, **{k: v for k, (_, v) in errors.items()}},
+                        start=spec.start, inputs=spec.inputs, substeps=spec.substeps)
     except (ValueError, KeyError) as exc:
         raise loaded.error(("blocks", name), str(exc)) from None
 
@@ -189,23 +195,19 @@ def _signal_block(name: str, spec: Any, channels: list[str], limit: float | None
     raise TypeError(type(spec).__name__)
 
 
-def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
-                 limits: Mapping[str, float] | None = None, without: tuple[str, ...] = ()) -> Built:
-    """The System of ``variant``. ``limits`` gives each relative saturation's limit C * peak
-    (eq 58); ``without`` drops signals (the unsaturated reference run of eq 58)."""
+def _blocks(loaded: LoadedStudy, variant: str, cfg: StudyConfig, signals: Mapping[str, Any],
+            fields: Mapping[str, Any]) -> dict[str, Any]:
+    """The model, FMU and field blocks, with the parameter errors applied."""
     from cosim.blocks.field_block import FieldBlock
-    from cosim.errors import CompositionError
-    from cosim.system import System
 
-    cfg = effective_config(loaded, variant)
-    signals = {n: s for n, s in cfg.signals.items() if n not in without}
-    errors: dict[str, dict[str, float]] = {}
+    errors: dict[str, dict[str, tuple[str, float]]] = {}
     for sname, s in signals.items():
         if isinstance(s, S.ParameterErrorSpec):
-            if s.block not in cfg.blocks or cfg.blocks[s.block].model is None and cfg.blocks[s.block].fmu is None:
+            if s.block not in cfg.blocks or cfg.blocks[s.block].field is not None:
+                models = [n for n, b in cfg.blocks.items() if b.field is None]
                 raise loaded.error(_variant_path(loaded, variant, "signals", sname, "block"),
-                                   f"unknown model block {s.block!r}{_hint(s.block, list(cfg.blocks))}")
-            errors.setdefault(s.block, {}).update(s.parameters)
+                                   f"unknown model or FMU block {s.block!r}{_hint(s.block, models)}")
+            errors.setdefault(s.block, {}).update({k: (sname, v) for k, v in s.parameters.items()})
     blocks: dict[str, Any] = {}
     for name, spec in cfg.blocks.items():
         if "." in name:
@@ -214,18 +216,23 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
             blocks[name] = _model_block(loaded, variant, name, spec, errors.get(name, {}))
         elif spec.fmu is not None:
             blocks[name] = _fmu_block(loaded, name, spec, errors.get(name, {}))
+        elif spec.field not in fields:
+            raise loaded.error(("blocks", name, "field"), f"unknown field {spec.field!r}{_hint(spec.field, list(fields))}")
         else:
-            if spec.field not in fields:
-                raise loaded.error(("blocks", name, "field"), f"unknown field {spec.field!r}{_hint(spec.field, list(fields))}")
             blocks[name] = FieldBlock(name, fields[spec.field])
-    for sname, s in signals.items():
-        if isinstance(s, S.ParameterErrorSpec):
-            blk = blocks[s.block]
-            known = list(getattr(getattr(blk, "model", None), "params", blk.parameters))
-            for key in s.parameters:
-                if key not in known:
-                    raise loaded.error(_variant_path(loaded, variant, "signals", sname, "parameters"),
-                                       f"block {s.block!r} has no parameter {key!r}{_hint(key, known)}")
+    return blocks
+
+
+def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
+                 limits: Mapping[str, float] | None = None, without: tuple[str, ...] = ()) -> Built:
+    """The System of ``variant``. ``limits`` gives each relative saturation's limit C * peak
+    (eq 58; without it those saturations are left out); ``without`` drops signals by name."""
+    from cosim.errors import CompositionError
+    from cosim.system import System
+
+    cfg = effective_config(loaded, variant)
+    signals = {n: s for n, s in cfg.signals.items() if n not in without}
+    blocks = _blocks(loaded, variant, cfg, signals, fields)
 
     def ref(text: str, role: str, path: tuple) -> str:
         block, var = text.split(".", 1)
@@ -236,8 +243,7 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
             raise loaded.error(path, f"block {block!r} has no {role} {var!r}{_hint(var, list(ports))}")
         return text
 
-    pairs: list[list[str]] = []
-    sources: dict[str, str] = {}
+    sources: dict[str, str] = {}  # input -> its source, in connection order
     for i, c in enumerate(cfg.connections):
         src, dst = (s.strip() for s in c.split("->"))
         ref(src, "output", ("connections", i))
@@ -245,7 +251,7 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
         if dst in sources:
             raise loaded.error(("connections", i), f"input {dst!r} is already connected to {sources[dst]!r}")
         sources[dst] = src
-        pairs.append([src, dst])
+    pairs = [[src, dst] for dst, src in sources.items()]
     relative: dict[str, S.SaturationSpec] = {}
     for sname, s in signals.items():
         if isinstance(s, S.ParameterErrorSpec):
@@ -260,13 +266,13 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
         if isinstance(s, S.SaturationSpec) and s.relative is not None:
             relative[sname] = s
             if limits is None or sname not in limits:
-                continue  # built for the reference run only
+                continue  # the unsaturated reference run
         chans = _channels(s.at)
         blocks[sname] = _signal_block(sname, s, chans, (limits or {}).get(sname))
-        for target, ch in zip(s.at, chans):
+        for target, ch in zip(s.at, chans):  # src -> target becomes src -> signal -> target
             pair = next(p for p in pairs if p[1] == target)
-            pairs.append([f"{sname}.y_{ch}", target])
             pair[1] = f"{sname}.u_{ch}"
+            pairs.append([f"{sname}.y_{ch}", target])
             sources[target] = f"{sname}.y_{ch}"
     if cfg.simulation.fused:
         foreign = [n for n, b in blocks.items() if not b.is_native]

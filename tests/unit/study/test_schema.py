@@ -179,3 +179,12 @@ def test_simulation_settings_are_checked(study_text):
     text = study_text + "variants:\n  long:\n    simulation: {stop_time: 2.001}\n"
     err = _error(text, build=True)
     assert err.path == ("variants", "long", "simulation") and "whole number" in str(err)
+
+
+def test_parameter_error_names_are_checked(study_text):
+    text = study_text + "signals:\n  err: {type: parameter_error, block: controller, parameters: {LL: 0.5}}\n"
+    err = _error(text, build=True)
+    assert err.path == ("signals", "err", "parameters", "LL") and "did you mean 'L'" in str(err)
+    text = study_text + "signals:\n  err: {type: parameter_error, block: guidance, parameters: {L: 0.5}}\n"
+    err = _error(text, build=True)
+    assert err.path == ("signals", "err", "block") and "unknown model or FMU block 'guidance'" in str(err)
