@@ -73,7 +73,10 @@ def trajectory(ax: Any, runs: Mapping[str, pd.DataFrame], robots: Sequence[str],
             label = f"{r}" if len(runs) == 1 else f"{r} ({name})"
             ax.plot(p[:, 0], p[:, 1], "-", lw=1.5, label=label)
             ax.plot(*p[0], "o", color="k", ms=4)
-    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    ratio = (x1 - x0) / max(y1 - y0, 1e-12)
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal" if 0.25 < ratio < 4 else "auto")  # long runs: stretch y
     ax.legend(fontsize=7, loc="best")
 
 

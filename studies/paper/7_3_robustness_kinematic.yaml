@@ -9,8 +9,11 @@ description: >
   Variant parameter_error: no noise or saturation; the plant has L = 1, r = 1 and the
   controller assumes L = 0.5, r = 1.5 (a parameter_error signal on the controller).
   Claims: the robot still moves along the centerline at a constant speed.
-  Found: both claims reproduced: with noise and saturation |y| <= 0.003 after 15 s at
-  x speed 0.5; with the parameter errors |y| <= 4e-5 after 15 s.
+  Found: the steady claims are reproduced: with noise and saturation |y| <= 0.003 after
+  15 s at x speed 0.5; with the parameter errors |y| <= 4e-5 after 15 s (y overshoot
+  0.07 m). The transient is not "marginally affected" under saturation: the steering angle
+  is capped at 0.5 rad, a turning radius of at least L / tan(0.5) = 1.8 m, so the robot,
+  starting across the field, swings to y = 0.83 m before it settles (check: 0.1 m).
 
 field:
   type: centerline
@@ -74,3 +77,11 @@ checks:
     claim: "steady motion along x (zero y-velocity)"
     measure: {type: band, signal: "robot.v * sin(robot.theta)", after: 15.0, variant: parameter_error}
     max: 0.01
+  - name: noise+saturation transient marginally affected
+    claim: "the transient response was marginally affected (7.2's y does not overshoot; we allow 0.1 m)"
+    measure: {type: overshoot, signal: robot.y, target: 0.0}
+    max: 0.1
+  - name: parameter error transient marginally affected
+    claim: "the impact of the parameter error on the transients is quite marginal (we allow 0.1 m of y overshoot)"
+    measure: {type: overshoot, signal: robot.y, target: 0.0, variant: parameter_error}
+    max: 0.1
