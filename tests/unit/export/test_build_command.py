@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import json
+import shutil
+import zipfile
 
+import fmpy
 import pytest
+from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
 
 import cosim.models
@@ -45,3 +49,23 @@ def test_export_command_writes_and_reports(tmp_path, capsys):
     assert "did you mean 'fsr_kinematic'" in capsys.readouterr().out
     assert main(["export", "fsr_kinematic", "--fmi", "2", "--kind", "me"]) == 2
     assert not (tmp_path / "g.fmu").exists()
+
+
+@pytest.mark.parametrize("flavour", ["fmi2_cs", "fmi3_me"])
+def test_fmpy_rebuilds_the_binary_from_sources_and_build_description(built, tmp_path, flavour):
+    path = built("ddr_kinematic", flavour)
+    unzipped = tmp_path / "fmu"
+    with zipfile.ZipFile(path) as zf:
+        zf.extractall(unzipped)
+    shutil.rmtree(unzipped / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(unzipped.resolve(), build_dir=tmp_path / "build")  # FMPy's CMake build
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as zf:
+        for file in sorted(unzipped.rglob("*")):
+            zf.write(file, file.relative_to(unzipped).as_posix())
+    options = {"solver": "Euler", "step_size": 0.01} if flavour == "fmi3_me" else {}
+    runs = [fmpy.simulate_fmu(str(p), stop_time=1.0, output_interval=0.01, output=["x", "theta"],
+                              start_values={"omega_R": 1.0, "omega_L": 0.5}, **options) for p in (path, rebuilt)]
+    assert runs[0]["theta"][-1] > 0.4
+    assert list(runs[0]["x"]) == list(runs[1]["x"]) and list(runs[0]["theta"]) == list(runs[1]["theta"])
