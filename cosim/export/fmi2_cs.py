@@ -171,6 +171,8 @@ def model_description(model: Model, ident: str, sources: list[str], token: str, 
     units = unit_definitions(model)
     if units is not None:
         root.append(units)
+    categories = ET.SubElement(root, "LogCategories")
+    ET.SubElement(categories, "Category", name="logStatusError", description="errors (bad arguments, failed steps)")
     root.append(default_experiment(experiment))
     variables = ET.SubElement(root, "ModelVariables")
     for name in layout.names:
