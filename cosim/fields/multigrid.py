@@ -23,34 +23,53 @@ import numpy as np
 from .problem import GridProblem
 
 _COARSEST_CELLS = 64
-GF = 3.0
+GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned: 0.5..2 -> 14..9 iterations)
 
 
-
-
-
-def _sweep_py(e, f, cx, cy, diag, free, color):  # pragma: no cover - compiled
+@numba.njit(inline="always", cache=True)
+def _row(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
+    """Gauss-Seidel update of one colour of row i; inv_diag is 0 on fixed cells, which so stay 0."""
     ny, nx = e.shape
-    for i in numba.prange(ny):
-        for j in range((i + color) % 2, nx, 2):
-            if free[i, j]:
-                s = f[i, j]
-                if j > 0:
-                    s += cx[i, j] * e[i, j - 1]
-                if j < nx - 1:
-                    s += cx[i, j + 1] * e[i, j + 1]
-                if i > 0:
-                    s += cy[i, j] * e[i - 1, j]
-                if i < ny - 1:
-                    s += cy[i + 1, j] * e[i + 1, j]
-                e[i, j] = s / diag[i, j]
+    for j in range((i + color) % 2, nx, 2):
+        s = f[i, j]
+        if j > 0:
+            s += cx[i, j] * e[i, j - 1]
+        if j < nx - 1:
+            s += cx[i, j + 1] * e[i, j + 1]
+        if i > 0:
+            s += cy[i, j] * e[i - 1, j]
+        if i < ny - 1:
+            s += cy[i + 1, j] * e[i + 1, j]
+        e[i, j] = s * inv_diag[i, j]
 
 
-def _residual_py(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
+def _sweep_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - compiled
+    """One red-black sweep, colour ``first`` then the other, in a single pass over memory: the
+    second colour of row i-1 is updated right after the first colour of row i.  Rows are split
+    into chunks (one per thread); the second colour of each chunk's edge rows waits for all
+    chunks' first colour."""
+    ny = e.shape[0]
+    second = 1 - first
+    chunks = max(1, min(chunks, ny // 4))
+    for k in numba.prange(chunks):
+        a, b = k * ny // chunks, (k + 1) * ny // chunks
+        for i in range(a, b):
+            _row(e, f, cx, cy, inv_diag, i, first)
+            if i - 1 > a:
+                _row(e, f, cx, cy, inv_diag, i - 1, second)
+    for k in numba.prange(chunks):
+        a, b = k * ny // chunks, (k + 1) * ny // chunks
+        _row(e, f, cx, cy, inv_diag, a, second)
+        if b - 1 > a:
+            _row(e, f, cx, cy, inv_diag, b - 1, second)
+
+
+def _residual_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
+    """r = f - A e on free cells (diag 0 on fixed cells, where f is 0 too)."""
     ny, nx = e.shape
     for i in numba.prange(ny):
         for j in range(nx):
-            if free[i, j]:
+            if diag[i, j] != 0.0:
                 s = f[i, j] - diag[i, j] * e[i, j]
                 if j > 0:
                     s += cx[i, j] * e[i, j - 1]
@@ -63,6 +82,91 @@ def _residual_py(e, f, cx, cy, diag, free, r):  # pragma: no cover - compiled
                 r[i, j] = s
             else:
                 r[i, j] = 0.0
+
+
+@numba.njit(inline="always", cache=True)
+def _row_u(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
+    """As ``_row`` with the same conductance cx (cy) on every interior face (scalars)."""
+    ny, nx = e.shape
+    for j in range((i + color) % 2, nx, 2):
+        s = f[i, j]
+        if j > 0:
+            s += cx * e[i, j - 1]
+        if j < nx - 1:
+            s += cx * e[i, j + 1]
+        if i > 0:
+            s += cy * e[i - 1, j]
+        if i < ny - 1:
+            s += cy * e[i + 1, j]
+        e[i, j] = s * inv_diag[i, j]
+
+
+def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - compiled
+    """``_sweep_py`` for uniform interior conductances (the Dirichlet HPF's finest level): two
+    fewer arrays to stream."""
+    ny = e.shape[0]
+    second = 1 - first
+    chunks = max(1, min(chunks, ny // 4))
+    for k in numba.prange(chunks):
+        a, b = k * ny // chunks, (k + 1) * ny // chunks
+        for i in range(a, b):
+            _row_u(e, f, cx, cy, inv_diag, i, first)
+            if i - 1 > a:
+                _row_u(e, f, cx, cy, inv_diag, i - 1, second)
+    for k in numba.prange(chunks):
+        a, b = k * ny // chunks, (k + 1) * ny // chunks
+        _row_u(e, f, cx, cy, inv_diag, a, second)
+        if b - 1 > a:
+            _row_u(e, f, cx, cy, inv_diag, b - 1, second)
+
+
+def _residual_u_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
+    """``_residual_py`` for uniform interior conductances (scalars cx, cy)."""
+    ny, nx = e.shape
+    for i in numba.prange(ny):
+        for j in range(nx):
+            if diag[i, j] != 0.0:
+                s = f[i, j] - diag[i, j] * e[i, j]
+                if j > 0:
+                    s += cx * e[i, j - 1]
+                if j < nx - 1:
+                    s += cx * e[i, j + 1]
+                if i > 0:
+                    s += cy * e[i - 1, j]
+                if i < ny - 1:
+                    s += cy * e[i + 1, j]
+                r[i, j] = s
+            else:
+                r[i, j] = 0.0
+
+
+def _step_py(u, r, p, q, alpha):  # pragma: no cover - compiled
+    """u += alpha p, r += alpha q; returns |r|^2 (one pass for CG)."""
+    ny, nx = u.shape
+    acc = 0.0
+    for i in numba.prange(ny):
+        for j in range(nx):
+            u[i, j] += alpha * p[i, j]
+            r[i, j] += alpha * q[i, j]
+            acc += r[i, j] * r[i, j]
+    return acc
+
+
+def _dot_py(a, b):  # pragma: no cover - compiled
+    ny, nx = a.shape
+    acc = 0.0
+    for i in numba.prange(ny):
+        for j in range(nx):
+            acc += a[i, j] * b[i, j]
+    return acc
+
+
+def _xpby_py(p, z, beta):  # pragma: no cover - compiled
+    """p = z + beta p."""
+    ny, nx = p.shape
+    for i in numba.prange(ny):
+        for j in range(nx):
+            p[i, j] = z[i, j] + beta * p[i, j]
 
 
 def _restrict_py(r, rc, freec, inv_w):  # pragma: no cover - compiled
@@ -134,7 +238,9 @@ def _compiled(fn):
     return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(fn)
 
 
-_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG = (_compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py))
+_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_U = (
+    _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py,
+                           _sweep_u_py, _residual_u_py))
 PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
 
 
@@ -142,16 +248,25 @@ PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
 class _Level:
     cx: np.ndarray
     cy: np.ndarray
-    diag: np.ndarray
+    diag: np.ndarray  # 0 on fixed cells
+    inv_diag: np.ndarray  # 0 on fixed cells
     free: np.ndarray  # uint8
     ground: np.ndarray  # conductance to zero of fixed fine cells the level does not resolve
     active: np.ndarray  # bool: free or Dirichlet-coupled (interpolation uses only these)
     inv_w: np.ndarray  # renormalization of the interpolation from the next coarser level
+    uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
+
+    @property
+    def parallel(self) -> bool:
+        return self.free.size >= PARALLEL_CELLS
 
     @property
     def kernels(self):
-        k = int(self.free.size >= PARALLEL_CELLS)
-        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k]
+        """(sweep, residual, restrict, prolong, cx-argument, cy-argument)."""
+        k = int(self.parallel)
+        if self.uniform is not None:
+            return _SWEEP_U[k], _RESIDUAL_U[k], _RESTRICT[k], _PROLONG[k], *self.uniform
+        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k], self.cx, self.cy
 
 
 @numba.njit(cache=True)
@@ -180,12 +295,12 @@ def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma
                 if ja != jb and fixed_c[ic, jb]:
                     cxc[ic, jb] += c
                 else:
-                    ground_c[ic, ja] += GF * c
+                    ground_c[ic, ja] += 2 * GROUND * c
             elif fb:
                 if ja != jb and fixed_c[ic, ja]:
                     cxc[ic, jb] += c
                 else:
-                    ground_c[ic, jb] += GF * c
+                    ground_c[ic, jb] += 2 * GROUND * c
     for i in range(ny + 1):
         for j in range(nx):
             jc = j // 2
@@ -205,28 +320,58 @@ def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma
                 if ia != ib and fixed_c[ib, jc]:
                     cyc[ib, jc] += c
                 else:
-                    ground_c[ia, jc] += GF * c
+                    ground_c[ia, jc] += 2 * GROUND * c
             elif fb:
                 if ia != ib and fixed_c[ia, jc]:
                     cyc[ib, jc] += c
                 else:
-                    ground_c[ib, jc] += GF * c
+                    ground_c[ib, jc] += 2 * GROUND * c
     for i in range(ny):
         for j in range(nx):
             if free[i, j]:
                 ground_c[i // 2, j // 2] += 0.5 * ground[i, j]
 
 
+@numba.njit(cache=True)
+def _coarse_masks(free, active, fixed_c, active_c):  # pragma: no cover - compiled
+    """A coarse cell is fixed when all its children are (missing children count as fixed),
+    active when any child is."""
+    ny, nx = free.shape
+    nyc, nxc = fixed_c.shape
+    for ic in range(nyc):
+        for jc in range(nxc):
+            all_fixed, any_active = True, False
+            for i in range(2 * ic, min(2 * ic + 2, ny)):
+                for j in range(2 * jc, min(2 * jc + 2, nx)):
+                    all_fixed &= free[i, j] == 0
+                    any_active |= active[i, j]
+            fixed_c[ic, jc] = all_fixed
+            active_c[ic, jc] = any_active
+
+
+@numba.njit(cache=True)
+def _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine):  # pragma: no cover - compiled
+    """Diagonal (0 on fixed cells), its inverse, the free mask, and on the finest level the active
+    mask: free, or fixed with a coupling (Dirichlet, not a no-flux obstacle)."""
+    ny, nx = fixed.shape
+    for i in range(ny):
+        for j in range(nx):
+            faces = cx[i, j] + cx[i, j + 1] + cy[i, j] + cy[i + 1, j]
+            d = faces + ground[i, j]
+            is_free = (not fixed[i, j]) and d > 0
+            free[i, j] = is_free
+            diag[i, j] = d if is_free else 0.0
+            inv_diag[i, j] = 1.0 / d if is_free else 0.0
+            if fine:
+                active[i, j] = is_free or (fixed[i, j] and faces > 0)
+
+
 def _coarsen(lv: "_Level") -> "_Level":
-    """The next coarser level: a coarse cell is fixed when all its children are, active when any is."""
+    """The next coarser level."""
     ny, nx = lv.free.shape
     nyc, nxc = (ny + 1) // 2, (nx + 1) // 2
-    pad_f = np.ones((2 * nyc, 2 * nxc), bool)
-    pad_f[:ny, :nx] = lv.free == 0
-    pad_a = np.zeros((2 * nyc, 2 * nxc), bool)
-    pad_a[:ny, :nx] = lv.active
-    fixed_c = pad_f.reshape(nyc, 2, nxc, 2).all(axis=(1, 3))
-    active_c = pad_a.reshape(nyc, 2, nxc, 2).any(axis=(1, 3))
+    fixed_c, active_c = np.empty((nyc, nxc), np.bool_), np.empty((nyc, nxc), np.bool_)
+    _coarse_masks(lv.free, lv.active, fixed_c, active_c)
     cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
     _interpolation_weights(active_c.astype(np.float64), lv.inv_w)
@@ -235,13 +380,13 @@ def _coarsen(lv: "_Level") -> "_Level":
 
 def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
            active: np.ndarray | None = None) -> _Level:
-    faces = cx[:, :-1] + cx[:, 1:] + cy[:-1, :] + cy[1:, :]
-    diag = faces + ground
-    free = (~fixed) & (diag > 0)
-    if active is None:  # finest level: free, or fixed with a coupling (Dirichlet, not a no-flux obstacle)
-        active = free | (fixed & (faces > 0))
-    return _Level(np.ascontiguousarray(cx), np.ascontiguousarray(cy), np.where(free, diag, 1.0),
-                  free.astype(np.uint8), ground, active, np.ones(fixed.shape))
+    cx, cy = np.ascontiguousarray(cx, dtype=np.float64), np.ascontiguousarray(cy, dtype=np.float64)
+    shape = fixed.shape
+    diag, inv_diag, free = np.empty(shape), np.empty(shape), np.empty(shape, np.uint8)
+    fine = active is None
+    active = np.empty(shape, np.bool_) if fine else active
+    _level_arrays(cx, cy, np.ascontiguousarray(fixed), ground, active, diag, inv_diag, free, fine)
+    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape))
 
 
 class MultigridPreconditioner:
@@ -250,16 +395,20 @@ class MultigridPreconditioner:
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
         self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
+        inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
+        if inner_x.size and inner_y.size and (inner_x == inner_x.flat[0]).all() and (inner_y == inner_y.flat[0]).all():
+            self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
         while self.levels[-1].free.size > _COARSEST_CELLS and min(self.levels[-1].free.shape) > 2:
             self.levels.append(_coarsen(self.levels[-1]))
         self._coarse_inverse()
-        self._work = [(np.zeros(lv.diag.shape), np.zeros(lv.diag.shape)) for lv in self.levels]
+        self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._f = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._e = [np.zeros(lv.diag.shape) for lv in self.levels]
 
     def _coarse_inverse(self) -> None:
         lv = self.levels[-1]
         ny, nx = lv.diag.shape
         cells = np.flatnonzero(lv.free.ravel())
-        n = cells.size
         a = np.zeros((ny * nx, ny * nx))
         idx = np.arange(ny * nx).reshape(ny, nx)
         a[idx.ravel(), idx.ravel()] = lv.diag.ravel()
@@ -267,39 +416,38 @@ class MultigridPreconditioner:
             a[p.ravel(), q.ravel()] -= c.ravel()
             a[q.ravel(), p.ravel()] -= c.ravel()
         self._coarse_cells = cells
-        self._coarse_pinv = np.linalg.pinv(a[np.ix_(cells, cells)], hermitian=True) if n else np.zeros((0, 0))
+        self._coarse_pinv = np.linalg.pinv(a[np.ix_(cells, cells)], hermitian=True) if cells.size else np.zeros((0, 0))
 
-    def _cycle(self, k: int, f: np.ndarray, e: np.ndarray) -> None:
-        lv = self.levels[k]
+    def _cycle(self, k: int, f: np.ndarray) -> np.ndarray:
+        lv, e = self.levels[k], self._e[k]
+        e.fill(0.0)
         if k == len(self.levels) - 1:
             e.ravel()[self._coarse_cells] = self._coarse_pinv @ f.ravel()[self._coarse_cells]
-            return
-        sweep, residual, _, prolong = lv.kernels
+            return e
+        sweep, residual, _, prolong, cx, cy = lv.kernels
+        chunks = numba.get_num_threads() if lv.parallel else 1
         for _ in range(self.smoothing):
-            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
-            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
-        r = self._work[k][0]
-        residual(e, f, lv.cx, lv.cy, lv.diag, lv.free, r)
+            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks)
+        r = self._r[k]
+        residual(e, f, cx, cy, lv.diag, r)
         nxt = self.levels[k + 1]
-        fc, ec = self._work[k + 1][1], np.zeros(nxt.diag.shape)
+        fc = self._f[k + 1]
         nxt.kernels[2](r, fc, nxt.free, lv.inv_w)
-        self._cycle(k + 1, fc, ec)
+        ec = self._cycle(k + 1, fc)
         prolong(ec, e, lv.free, lv.inv_w)
         for _ in range(self.smoothing):
-            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 1)
-            sweep(e, f, lv.cx, lv.cy, lv.diag, lv.free, 0)
-
-    def apply(self, r: np.ndarray) -> np.ndarray:
-        """Approximate ``A_ff^{-1} r`` (r zero on fixed cells)."""
-        e = np.zeros_like(r)
-        self._cycle(0, np.ascontiguousarray(r), e)
+            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks)
         return e
 
-    def operator(self, e: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``A_ff e`` on the finest level (e zero on fixed cells)."""
+    def apply(self, r: np.ndarray) -> np.ndarray:
+        """Approximate ``A_ff^{-1} r`` (r zero on fixed cells); returns an internal buffer."""
+        return self._cycle(0, r)
+
+    def residual(self, e: np.ndarray, f: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``f - A_ff e`` on the finest level (e zero on fixed cells)."""
         lv = self.levels[0]
-        lv.kernels[1](e, np.zeros_like(e), lv.cx, lv.cy, lv.diag, lv.free, out)
-        np.negative(out, out=out)
+        kernels = lv.kernels
+        kernels[1](e, f, kernels[4], kernels[5], lv.diag, out)
         return out
 
 
@@ -313,37 +461,50 @@ class SolveInfo:
     method: str = "gmg-pcg"
 
 
+def _load(problem: GridProblem, mg: MultigridPreconditioner) -> np.ndarray:
+    """b of ``A_ff u_f = b``: couplings of free cells to fixed values and to the edge ghosts."""
+    u0 = problem.initial()
+    b = mg.residual(u0, np.zeros_like(u0), np.zeros_like(u0))  # the stencil reads fixed neighbours' values
+    g = problem.edge_values()
+    b[:, 0] += problem.cx[:, 0] * g["left"]
+    b[:, -1] += problem.cx[:, -1] * g["right"]
+    b[0, :] += problem.cy[0, :] * g["bottom"]
+    b[-1, :] += problem.cy[-1, :] * g["top"]
+    b[mg.levels[0].free == 0] = 0.0
+    return b
+
+
 def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | None = None,
                     max_iter: int = 200) -> tuple[np.ndarray, SolveInfo]:
     """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``)."""
     t0 = time.perf_counter()
     mg = MultigridPreconditioner(problem)
+    k = int(problem.fixed.size >= PARALLEL_CELLS)
+    _step, _dot, _xpby = _STEP[k], _DOT[k], _XPBY[k]
     free = mg.levels[0].free.astype(bool)
-    u = problem.initial()
-    if x0 is not None:
-        u[free] = x0[free]
-    b_norm = problem.load_norm() or 1.0
-    r = problem.flux_residual(u)
-    r[~free] = 0.0
+    b = _load(problem, mg)
+    b_norm = float(np.sqrt(_dot(b, b))) or 1.0
+    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros_like(b)
+    r = mg.residual(x, b, np.empty_like(b))
     z = mg.apply(r)
     p = z.copy()
-    rz = float(np.vdot(r, z))
-    q = np.empty_like(r)
-    res = float(np.linalg.norm(r)) / b_norm
+    q = np.empty_like(b)
+    zero = np.zeros_like(b)
+    rz = _dot(r, z)
+    res = float(np.sqrt(_dot(r, r))) / b_norm
     it = 0
     while res > tol and it < max_iter:
-        mg.operator(p, q)
-        alpha = rz / float(np.vdot(p, q))
-        u += alpha * p
-        r -= alpha * q
-        res = float(np.linalg.norm(r)) / b_norm
+        mg.residual(p, zero, q)  # q = -A p
+        alpha = -rz / _dot(p, q)
+        res = float(np.sqrt(_step(x, r, p, q, alpha))) / b_norm
         it += 1
         if res <= tol:
             break
         z = mg.apply(r)
-        rz_new = float(np.vdot(r, z))
-        p *= rz_new / rz
-        p += z
+        rz_new = _dot(r, z)
+        _xpby(p, z, rz_new / rz)
         rz = rz_new
-    res = problem.relative_residual(u)
-    return u, SolveInfo(it, res, time.perf_counter() - t0)
+    true = float(np.sqrt(np.sum(mg.residual(x, b, q) ** 2))) / b_norm
+    u = problem.initial()
+    u[free] = x[free]
+    return u, SolveInfo(it, true, time.perf_counter() - t0)
