@@ -18,6 +18,8 @@ description: >
   unsaturated peak is 1.46 N m (paper 0.103 N m), the limit 0.0029 N m gives the 1 kg
   robot at most 0.006 m/s^2; it is 32 m from the target at 100 s, delta_m = 4.2 m, and it
   cannot turn in time and drifts into the first obstacle (669 samples inside).
+  Prop 5's Xi is not checked here: the guidance is the normalized direction of -grad V,
+  not -grad V, so V is not the potential of the guidance the controller follows.
 
 field: ../fields/cluttered_7_10.yaml
 

@@ -10,6 +10,9 @@ description: >
   KD1 v, zero at v = K1 |grad V| / (K1 + KD1), so eq 14's |Xdot - Xdot_r| -> 0 does not
   hold with omni-directional damping (the check fails by 0.67). Directional damping (7.7)
   vanishes once the robot is aligned, and there the speed reaches the field's.
+  Xi of eq 51 (Prop 5, KD1 > K1) rises by 5e-5 just after the start (converged in the
+  step): eq 53 drops the term K2 I delta theta d/dt arg(-grad V), and this field's
+  direction turns as y changes, so dXi/dt <= 0 (eq 55) does not hold there.
 
 field:
   type: centerline
@@ -62,3 +65,7 @@ checks:
     claim: "a convergent (settling) response"
     measure: {type: settling_time, signal: robot.y, target: 0.0, tolerance: 0.02}
     max: 25.0
+  - name: Xi non-increasing (eq 51)
+    claim: "Prop 5 (KD1 > K1): Xi = K1 M V + K2 I dtheta^2/2 + I omega^2/2 + M v^2/2 does not increase (eq 55)"
+    measure: {type: lyapunov_increase, function: "1.0 * 1.0 * guidance.V + 0.5 * 4.0 * 0.125 * controller.delta_theta**2 + 0.5 * 0.125 * robot.omega**2 + 0.5 * 1.0 * robot.v**2"}
+    max: 1.0e-6

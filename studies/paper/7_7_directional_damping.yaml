@@ -9,6 +9,8 @@ description: >
   (|y| <= 0.02) of the omni run to the directional run.
   Found: reproduced: y settles in 3.52 s against 10.37 s with omni damping, a ratio of
   2.95; the speed reaches the field's (1) within 3e-10.
+  Xi of eq 51 rises by 1e-4 just after the start (converged in the step): the term
+  K2 I delta theta d/dt arg(-grad V) that eq 53 drops (the field turns as y changes).
 
 field:
   type: centerline
@@ -70,3 +72,7 @@ checks:
     claim: "directional damping increases the rate of convergence by almost a factor of three"
     measure: {type: ratio, metric: y_settling, numerator: omni, denominator: base}
     min: 2.5
+  - name: Xi non-increasing (eq 51)
+    claim: "Prop 5 (KD1 > K1): Xi = K1 M V + K2 I dtheta^2/2 + I omega^2/2 + M v^2/2 does not increase (eq 55)"
+    measure: {type: lyapunov_increase, function: "1.0 * 1.0 * guidance.V + 0.5 * 4.0 * 0.125 * controller.delta_theta**2 + 0.5 * 0.125 * robot.omega**2 + 0.5 * 1.0 * robot.v**2"}
+    max: 1.0e-6

@@ -9,6 +9,7 @@ description: >
   accordance with the guidance field (on the centerline at the field's speed).
   Found: reproduced: v < 0 for 0.72 s, then |y| < 7e-5 and |delta theta| < 8e-5 after
   25 s at v = 1.
+  Xi of eq 51 does not increase along this run.
 
 field:
   type: centerline
@@ -62,3 +63,7 @@ checks:
     claim: "steady motion along the field: v -> 1"
     measure: {type: band, signal: robot.v, center: 1.0, after: 25.0}
     max: 0.02
+  - name: Xi non-increasing (eq 51)
+    claim: "Prop 5 (KD1 > K1): Xi = K1 M V + K2 I dtheta^2/2 + I omega^2/2 + M v^2/2 does not increase (eq 55)"
+    measure: {type: lyapunov_increase, function: "1.0 * 1.0 * guidance.V + 0.5 * 4.0 * 0.125 * controller.delta_theta**2 + 0.5 * 0.125 * robot.omega**2 + 0.5 * 1.0 * robot.v**2"}
+    max: 1.0e-6

@@ -33,7 +33,10 @@ KNOWN_FAILURES: dict[str, dict[str, str]] = {
         "noise+saturation transient marginally affected": "phi capped at 0.5 rad: y swings to 0.83 m"},
     "7_4_cost_map": {"path close to the planner's path": "delta_m about 3 m where the field turns sharply"},
     "7_6_dynamic_omni_damping": {
-        "speed converges to the field's": "omni damping settles at v = K1/(K1+KD1) = 1/3 of the field's speed"},
+        "speed converges to the field's": "omni damping settles at v = K1/(K1+KD1) = 1/3 of the field's speed",
+        "Xi non-increasing (eq 51)": "rises by 5e-5 after the start: eq 53 drops d/dt arg(-grad V)"},
+    "7_7_directional_damping": {
+        "Xi non-increasing (eq 51)": "rises by 1e-4 after the start: eq 53 drops d/dt arg(-grad V)"},
     "7_9_robustness_dynamic": {
         "noise has minimal impact": "|y| up to 0.09 m with (-0.5, 0.5) torque noise at 100 Hz",
         "95 % saturation degrades": "(-0.15, 0.15) is only 83 % of our peak torque 0.89: settles 1.7x slower",
