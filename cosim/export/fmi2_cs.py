@@ -104,7 +104,6 @@ def _render_wrapper(model: Model, layout: Layout, ident: str, funs: tuple[ca.Fun
         SZ_IW=max(g.sz_iw() for g in funs), SZ_W=max(g.sz_w() for g in funs),
         START=", ".join(real(s) for s in starts), Y_OF_VR=", ".join(map(str, y_of_vr)),
         CALCULATED=", ".join(str(int(layout.calculated(n))) for n in layout.names),
-        Y_VR=", ".join(str(layout.vr(n)) for n in model.outputs) or "0",
         F_NAME=f.name(), H_NAME=h.name(), H_FWD_NAME=h_fwd.name())
 
 

@@ -46,8 +46,6 @@ static const int Y_OF_VR[NV] = {${Y_OF_VR}};
 static const int CALCULATED[NV] = {${CALCULATED}};
 /* Pre-drawn noise samples, N_ROWS x NW: row k holds from SAMPLE_T0 + k SAMPLE_PERIOD. */
 static const double SAMPLES[DIM(N_ROWS * NW)] = {${SAMPLES}};
-/* Value reference of each output of h. */
-static const fmi2ValueReference Y_VR[DIM(NY)] = {${Y_VR}};
 
 typedef struct {
   double time;
