@@ -36,11 +36,13 @@ class CheckResult:
     passed: bool
     variant: str
     claim: str = ""
+    error: str = ""  # why the value could not be measured (then measured is NaN, passed False)
 
     def as_dict(self) -> dict[str, Any]:
         value = self.measured if math.isfinite(self.measured) else str(self.measured)
-        return {"name": self.name, "variant": self.variant, "measured": value, "bound": self.bound,
-                "passed": self.passed, "claim": self.claim}
+        out = {"name": self.name, "variant": self.variant, "measured": value, "bound": self.bound,
+               "passed": self.passed, "claim": self.claim}
+        return {**out, "error": self.error} if self.error else out
 
 
 def _signal(frame: pd.DataFrame, text: str) -> np.ndarray:
@@ -235,11 +237,23 @@ def evaluate(check: S.CheckSpec, runs: Mapping[str, Run], metrics: Mapping[str, 
 
     ``metrics`` maps variant -> metric name -> value (for ``ratio``)."""
     m = check.measure
-    if isinstance(m, S.Ratio):
-        num, den = metrics[m.numerator][m.metric], metrics[m.denominator][m.metric]
-        value = num / den if den != 0 else math.inf
-        variant = f"{m.numerator}/{m.denominator}"
-    else:
-        value, variant = measure(m, runs[m.variant]), m.variant
-    return CheckResult(check.name, float(value), bound_text(check.min, check.max),
-                       passes(float(value), check.min, check.max), variant, check.claim)
+    bound = bound_text(check.min, check.max)
+    variant = f"{m.numerator}/{m.denominator}" if isinstance(m, S.Ratio) else m.variant
+    try:
+        if isinstance(m, S.Ratio):
+            num, den = metrics[m.numerator][m.metric], metrics[m.denominator][m.metric]
+            value = num / den if den != 0 else math.inf
+        else:
+            value = measure(m, runs[m.variant])
+    except ValueError as exc:  # e.g. a run that stopped before the check's window
+        return CheckResult(check.name, math.nan, bound, False, variant, check.claim, str(exc))
+    return CheckResult(check.name, float(value), bound, passes(float(value), check.min, check.max), variant,
+                       check.claim)
+
+
+def safe_measure(m: Any, run: Run) -> float:
+    """:func:`measure`, NaN when the run cannot be measured (a run that stopped early)."""
+    try:
+        return measure(m, run)
+    except ValueError:
+        return math.nan

@@ -47,6 +47,9 @@ def run(args: argparse.Namespace) -> int:
         if "stopped" in note:
             print(f"  variant {v} stopped early: {note['stopped']}")
     print(format_table(outcome.checks))
+    for c in outcome.checks:
+        if c.error:
+            print(f"  {c.name}: not measured: {c.error}")
     failed = [c.name for c in outcome.checks if not c.passed]
     print(f"{len(outcome.checks) - len(failed)} of {len(outcome.checks)} checks pass"
           + (f"; failed: {', '.join(failed)}" if failed else ""))

@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from cosim.study import schema as S
 from cosim.study.build import Built, build_fields, build_system, effective_config, stop_time, validate_references
-from cosim.study.checks import CheckResult, Run, evaluate, measure
+from cosim.study.checks import CheckResult, Run, evaluate, safe_measure
 from cosim.study.plots import write_plots
 from cosim.study.schema import LoadedStudy, load_study
 
@@ -145,7 +145,7 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
             if stopped:
                 notes.setdefault(v, {})["stopped"] = stopped
             runs[v] = Run(frame, fields[v], planner)
-    metrics = {v: {name: measure(m.model_copy(update={"variant": v}), runs[v])
+    metrics = {v: {name: safe_measure(m.model_copy(update={"variant": v}), runs[v])
                    for name, m in cfg.metrics.items()} for v in runs}
     checks = [evaluate(c, runs, metrics) for c in cfg.checks]
     outcome = StudyOutcome(cfg.name, checks, metrics, runs, None, notes)

@@ -57,8 +57,8 @@ def test_band_and_extreme():
     assert not _check({"type": "band", "signal": "robot.y", "after": 1}, hi=0.02, base=f).passed
     r = _check({"type": "extreme", "signal": "robot.y", "kind": "min", "until": 2}, hi=0, base=f)
     assert r.measured == pytest.approx(np.min((np.exp(-T) * np.cos(3 * T))[T <= 2]))
-    with pytest.raises(ValueError, match="no samples"):
-        _check({"type": "band", "signal": "robot.y", "after": 11}, hi=1, base=f)
+    r = _check({"type": "band", "signal": "robot.y", "after": 11}, hi=1, base=f)  # a run that stopped early
+    assert not r.passed and math.isnan(r.measured) and "no samples" in r.error
 
 
 def test_settling_time():

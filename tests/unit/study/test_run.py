@@ -98,3 +98,17 @@ def test_relative_saturation_uses_the_unsaturated_peak(study_text):
     note = outcome.notes["base"]["sat"]
     assert note["unsaturated_peak"] == pytest.approx(peak) and note["limit"] == pytest.approx(0.25 * peak)  # eq 58
     assert outcome.runs["base"].frame["sat.y_omega_h"].abs().max() == pytest.approx(0.25 * peak)
+
+
+def test_a_diverging_run_stops_and_its_late_checks_fail(study_text, tmp_path):
+    text = study_text.replace("  type: centerline\n  speed: 1.0\n  gain: 1.0\n",
+                              "  type: formula\n  V: \"sqrt(0.5 - x) + y**2 / 2\"\n")  # NaN beyond x = 0.5
+    text = text.replace("start: {x: 0.0, y: -1.0, theta: 1.5707963267948966}", "start: {x: 0.0, y: 0.0, theta: 0.0}")
+    outcome = run_study(load_study(text, source="s.yaml"), tmp_path / "out")
+    assert "stopped" in outcome.notes["base"]
+    frame = outcome.runs["base"].frame
+    assert frame["time"].iloc[-1] < 1.5 and frame["robot.x"].max() <= 0.5
+    (check,) = outcome.checks
+    assert not check.passed and np.isnan(check.measured) and "no samples" in check.error
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["checks"][0]["measured"] == "nan" and summary["notes"]["base"]["stopped"]
