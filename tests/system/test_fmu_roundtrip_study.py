@@ -43,7 +43,7 @@ def test_study_loop_fmu_reproduces_the_native_study_run(tmp_path):
 
 
 @pytest.mark.parametrize("flavour", ["fmi2_cs", "fmi3_me"])
-@pytest.mark.parametrize("name", ["ddr_kinematic", "ddr_dynamic", "sync_kinematic_ddr"])
+@pytest.mark.parametrize("name", cosim.models.names())
 def test_our_master_runs_the_exported_fmu_like_the_model_block(tmp_path, flavour, name):
     model = cosim.models.get(name)
     export = {"fmi2_cs": export_fmi2_cs, "fmi3_me": export_fmi3_me}[flavour]
@@ -118,3 +118,25 @@ def test_export_ssp_of_a_study_runs_in_fmpy(tmp_path, study, capsys):
     assert result["robot.y"][0] == -1.0 and result["robot.y"][-1] > -0.9  # heads for the centerline
     assert main(["export-ssp", str(study), "--variant", "nonexistent", "--out", str(tmp_path / "x.ssp")]) == 2
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_our_master_runs_the_loop_with_the_exported_field_fmu(tmp_path):
+    from cosim.blocks.field_block import FieldBlock
+    from cosim.export.field import field_model
+    from cosim.fields import load_field
+
+    field = load_field({"type": "centerline", "name": "centerline"})
+    path = export_fmi2_cs(field_model(field, "centerline"), tmp_path / "centerline.fmu")
+    connections = [("robot.x", "field.x"), ("robot.y", "field.y"), ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"),
+                   ("robot.theta", "ctrl.theta"), ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
+                   ("ctrl.omega_h", "robot.omega_h"), ("ctrl.phi", "robot.phi")]
+    frames = {}
+    for label, block in (("native", FieldBlock("field", field)), ("fmu", FMUBlock("field", path))):
+        blocks = [ModelBlock("robot", "fsr_kinematic", start={"y": -1.0, "theta": np.pi / 2}), block,
+                  ModelBlock("ctrl", "sync_kinematic_fsr", params={"K1": 1.0, "K2": 4.0})]
+        system = System(label, blocks, connections)
+        frames[label] = simulate(system, Settings(stop_time=8.0, step=0.01, algorithm="gauss_seidel")).frame
+    columns = ["robot.x", "robot.y", "robot.theta", "field.gy", "ctrl.phi"]
+    got, want = frames["fmu"][columns].to_numpy(), frames["native"][columns].to_numpy()
+    assert np.max(np.abs(got - want)) < 1e-9 * np.max(np.abs(want))
+    assert abs(frames["fmu"]["robot.y"].iloc[-1]) < 0.05  # on the centerline
