@@ -17,7 +17,10 @@ description: >
   delta_m 0.24 and 0.34 m, never in an obstacle). Saturation C = 0.002 is not: our
   unsaturated peak is 1.46 N m (paper 0.103 N m), the limit 0.0029 N m gives the 1 kg
   robot at most 0.006 m/s^2; it is 32 m from the target at 100 s, delta_m = 4.2 m, and it
-  cannot turn in time and drifts into the first obstacle (669 samples inside).
+  cannot turn in time and drifts into the first obstacle (669 samples inside). Trying
+  other C by hand: C = 0.2 leaves the run unaffected (0.18 m, delta_m 0.24 m), C = 0.05
+  degrades it (0.81 m from the target at 100 s, delta_m 1.0 m), so in our model the
+  breakdown comes between 80 % and 95 % saturation, not beyond 99.8 %.
   Prop 5's Xi is not checked here: the guidance is the normalized direction of -grad V,
   not -grad V, so V is not the potential of the guidance the controller follows.
 
