@@ -56,10 +56,12 @@ def test_fmpy_matches_native_rk4(built, name, substep):
     u = np.linspace(0.3, 0.7, len(model.inputs))
     x0 = model.x0 + np.linspace(0.1, 0.4, len(model.states))
     step, n = 0.02, 100
-    start = dict(zip(model.inputs, u)) | dict(zip(model.states, x0)) | {STEP_NAME: substep}
+    params = model.p0 * 1.25  # not the defaults: the FMU must honour set parameters
+    start = dict(zip(model.inputs, u)) | dict(zip(model.states, x0)) | dict(zip(model.params, params))
+    start[STEP_NAME] = substep
     result = fmpy.simulate_fmu(str(built(name, "fmi2_cs")), step_size=step, output_interval=step,
                                stop_time=n * step, start_values=start, output=list(model.outputs))
-    _, ys = rk4(model, x0, u, model.p0, step, n, substep)
+    _, ys = rk4(model, x0, u, params, step, n, substep)
     got = np.column_stack([result[o] for o in model.outputs])
     assert got.shape == ys.shape
     assert np.max(np.abs(got - ys)) < 1e-6 * max(1.0, np.max(np.abs(ys)))
