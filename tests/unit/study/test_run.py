@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -112,3 +113,11 @@ def test_a_diverging_run_stops_and_its_late_checks_fail(study_text, tmp_path):
     assert not check.passed and np.isnan(check.measured) and "no samples" in check.error
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["checks"][0]["measured"] == "nan" and summary["notes"]["base"]["stopped"]
+
+
+def test_example_studies():
+    examples = Path(__file__).resolve().parents[3] / "studies" / "examples"
+    outcome = run_study(examples / "tour.yaml", None, quick=True)
+    assert outcome.passed and set(outcome.runs) == {"base", "slow"}
+    assert outcome.notes["base"]["saturation"]["C"] == 0.9
+    assert load_study(examples / "fsr_fmu_plant.yaml").config.blocks["robot"].fmu.endswith("fsr_kinematic.fmu")
