@@ -85,15 +85,11 @@ class Model:
 
     @cached_property
     def feedthrough(self) -> np.ndarray:
-        """Boolean (ny, nu): output i depends structurally on input j."""
-        u = ca.SX.sym("u", len(self.inputs))
-        x = ca.SX.sym("x", len(self.states))
-        p = ca.SX.sym("p", len(self.params))
-        y = self.h(x, u, p)
-        sp = ca.jacobian(y, u).sparsity()
+        """Boolean (ny, nu): output i depends structurally on input j (works for SX and MX models)."""
         dense = np.zeros((len(self.outputs), len(self.inputs)), dtype=bool)
-        for i, j in zip(*sp.get_triplet()):
-            dense[i, j] = True
+        if self.inputs and self.outputs:
+            for i, j in zip(*self.h.jac_sparsity(0, 1).get_triplet()):
+                dense[i, j] = True
         return dense
 
     def index(self, name: str) -> tuple[str, int]:
@@ -121,7 +117,7 @@ class Model:
         for n in self.inputs:
             sym[n] = dae.add(n, "input", {})
         for n in self.states:
-            sym[n] = dae.add(n, "output" if n in self.outputs else "local", "continuous", {})
+            sym[n] = dae.add(n, "output" if n in self.outputs else "local", "continuous", {"initial": "exact"})
         x = ca.vertcat(*[sym[n] for n in self.states]) if self.states else ca.MX(0, 1)
         u = ca.vertcat(*[sym[n] for n in self.inputs]) if self.inputs else ca.MX(0, 1)
         p = ca.vertcat(*[sym[n] for n in self.params]) if self.params else ca.MX(0, 1)

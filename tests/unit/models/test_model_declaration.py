@@ -83,3 +83,17 @@ def test_from_functions_checks_sizes():
 def test_controllers_are_static():
     assert cosim.models.get("sync_kinematic_ddr").is_static
     assert not cosim.models.get("ddr_kinematic").is_static
+
+
+def test_dae_states_have_exact_start_values():
+    dae = cosim.models.get("ddr_kinematic").dae
+    assert all(dae.initial(n) == "exact" for n in ("x", "y", "theta"))
+
+
+def test_feedthrough_of_an_mx_model():
+    x, u = ca.MX.sym("x"), ca.MX.sym("u", 2)
+    h = ca.Function("h", [x, u, ca.MX(0, 1)], [ca.vertcat(x, u[1] ** 2)])
+    f = ca.Function("f", [x, u, ca.MX(0, 1)], [u[0]])
+    m = Model.from_functions("mx", "", [Variable("x", "state", 0.0), Variable("a", "input", 0.0),
+                                        Variable("b", "input", 0.0)], f, h, ("x", "z"))
+    assert m.feedthrough.tolist() == [[False, False], [False, True]]
