@@ -14,6 +14,7 @@ guidance uses the direction of grad L, which is the same direction.
 from __future__ import annotations
 
 import pathlib
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -35,8 +36,10 @@ class Field:
 
     def __init__(self, name: str, function: ca.Function, guidance: GuidanceSpec,
                  target: np.ndarray | None = None, workspace: Workspace | None = None,
-                 solution: GridSolution | None = None, spec: object = None):
+                 solution: GridSolution | None = None, spec: object = None,
+                 direction: Callable[[np.ndarray], np.ndarray] | None = None):
         self.name = name
+        self._direction = direction
         self.function = function
         self.guidance = guidance
         self.target = None if target is None else np.asarray(target, float)
@@ -49,8 +52,10 @@ class Field:
         return None if self.workspace is None else self.workspace.start
 
     def direction(self, points: np.ndarray) -> np.ndarray:
-        """A positive multiple of the guidance (gx, gy) at many points (N, 2); grid fields override
-        this with a fast spline evaluation."""
+        """A positive multiple of the guidance (gx, gy) at many points (N, 2) (grid fields: a fast
+        numpy evaluation of the same spline)."""
+        if self._direction is not None:
+            return self._direction(np.atleast_2d(np.asarray(points, float)))
         _, gx, gy = self.evaluate(points)
         return np.column_stack([gx, gy])
 
@@ -209,9 +214,8 @@ def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSp
     else:
         function = _guided(name, x, y, s, -dsx, -dsy, -dsx, -dsy, ws.target, guidance)
         direction = lambda p: -spline.gradient(p)  # noqa: E731
-    field = Field(name, function, guidance, target=ws.target, workspace=ws, solution=solution, spec=spec)
-    field.direction = direction
-    return field
+    return Field(name, function, guidance, target=ws.target, workspace=ws, solution=solution, spec=spec,
+                 direction=direction)
 
 
 def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -> Field:

@@ -14,13 +14,18 @@ as Dirichlet conditions on every level; CG absorbs the remaining coarse-grid err
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 
-import numba
-import numpy as np
+# Threads that spin while waiting are costly on a busy 2-core machine (measured: 2 threads went
+# from 0.34 s to 3.7 s at 1024^2 when another process competed); let idle OpenMP threads sleep.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from .problem import GridProblem
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .problem import GridProblem  # noqa: E402
 
 _COARSEST_CELLS = 64
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned: 0.5..2 -> 14..9 iterations)

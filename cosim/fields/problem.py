@@ -29,7 +29,7 @@ class GridProblem:
     cy: np.ndarray  # (ny + 1, nx)
     fixed: np.ndarray  # (ny, nx) bool: value prescribed
     values: np.ndarray  # (ny, nx) prescribed values where fixed (ignored elsewhere)
-    anchor: np.ndarray  # (ny, nx) bool: point constraints kept on every multigrid level
+    anchor: np.ndarray  # (ny, nx) bool: point constraints (start, target, X_T + eps h), part of the field
     ghost: dict[str, np.ndarray] = field(default_factory=dict)  # edge values: left/right (ny,), bottom/top (nx,)
 
     @property

@@ -64,7 +64,7 @@ class GridSolution:
     spec: SolverSpec
     problem: GridProblem
     V: np.ndarray
-    log_u: np.ndarray | None
+    log_u: np.ndarray | None  # log(1 - V), -inf on walls: precise where V rounds to 1
     info: SolveInfo
     outer_iterations: int = 0
     switch_residual: float = 0.0
@@ -152,10 +152,8 @@ def solve_linear(problem: GridProblem, backend: str = "auto", tol: float = 1e-8,
     return solve_multigrid(problem, tol=tol, x0=x0)
 
 
-def _log_u(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
-    """log U on free cells, extended into obstacles as decreasing by 2 per cell of distance (repelling)."""
-    from scipy import ndimage
-
+def log_u_of(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
+    """log U on free cells (and the target), -inf on walls and obstacles."""
     free = ~problem.fixed | problem.anchor
     if (u[free] <= 1e-300).any():
         n = int((u[free] <= 1e-300).sum())
@@ -163,8 +161,7 @@ def _log_u(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
                          "(U = 1 - V underflows); use a coarser grid or method neumann")
     logu = np.full(u.shape, -np.inf)
     logu[free] = np.log(u[free])
-    dist, (ii, jj) = ndimage.distance_transform_edt(~free, return_indices=True)
-    return np.where(free, logu, logu[ii, jj] - 2.0 * dist)
+    return logu
 
 
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
@@ -176,5 +173,5 @@ def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     problem = build_problem(ws, spec)
     u, info = solve_linear(problem, spec.backend, spec.tol)
     if spec.method == "dirichlet":
-        return GridSolution(ws, spec, problem, 1.0 - u, _log_u(ws, u, problem), info)
+        return GridSolution(ws, spec, problem, 1.0 - u, log_u_of(ws, u, problem), info)
     return GridSolution(ws, spec, problem, u, None, info)
