@@ -145,6 +145,10 @@ def _model_block(loaded: LoadedStudy, variant: str, name: str, spec: S.BlockSpec
                 raise loaded.error(_variant_path(loaded, variant, "blocks", name, what, key),
                                    f"model {spec.model!r} has no {what[:-1] if what != 'start' else 'state'} "
                                    f"{key!r}{_hint(key, list(known))}")
+    for key, value in spec.parameters.items():
+        if isinstance(value, str):
+            raise loaded.error(_variant_path(loaded, variant, "blocks", name, "parameters", key),
+                               f"parameter {key!r} of model {spec.model!r} takes a number, got {value!r}")
     for key, (signal, _) in errors.items():
         if key not in model.params:
             raise loaded.error(_variant_path(loaded, variant, "signals", signal, "parameters", key),

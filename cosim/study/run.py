@@ -100,8 +100,7 @@ def with_relative_limits(loaded: LoadedStudy, variant: str, fields: dict[str, An
 def _robots(cfg: S.StudyConfig, columns: list[str]) -> list[str]:
     if cfg.outputs.robots is not None:
         return list(cfg.outputs.robots)
-    return [b for b in cfg.blocks if {f"{b}.x", f"{b}.y", f"{b}.theta"} <= set(columns)
-            and cfg.blocks[b].field is None and not any(c.startswith(f"{b}.") and c.endswith(".V") for c in columns)]
+    return [b for b, spec in cfg.blocks.items() if spec.field is None and {f"{b}.x", f"{b}.y", f"{b}.theta"} <= set(columns)]
 
 
 def _robot_field(cfg: S.StudyConfig, built: Built, robot: str, fields: dict[str, Any]) -> Any | None:

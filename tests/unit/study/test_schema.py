@@ -188,3 +188,9 @@ def test_parameter_error_names_are_checked(study_text):
     text = study_text + "signals:\n  err: {type: parameter_error, block: guidance, parameters: {L: 0.5}}\n"
     err = _error(text, build=True)
     assert err.path == ("signals", "err", "block") and "unknown model or FMU block 'guidance'" in str(err)
+
+
+def test_model_parameters_are_numbers(study_text):
+    text = study_text.replace("{K1: 1.0, K2: 4.0}", "{K1: fast, K2: 4.0}")
+    err = _error(text, build=True)
+    assert err.path == ("blocks", "controller", "parameters", "K1") and "takes a number" in str(err)
