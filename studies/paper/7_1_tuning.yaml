@@ -21,6 +21,8 @@ description: >
   1 cm in x and y (0.0105 and 0.0115 m, so the 1 cm "no overshoot" checks fail by a
   hair); K1 = K2 = 4 spirals in (the heading turns through 91 rad, x and y overshoot by
   0.21 and 0.25 m) but still circles 5 cm from the target at 8 s (the check asks 1 cm).
+  These depend on eps: with eps = 0.3 the K1 = 1 overshoot is 1 mm and K1 = 4 is within
+  0.6 mm at 8 s (both pass); we keep the eps chosen before running, 0.1.
 
 field:
   type: formula
