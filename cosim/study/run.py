@@ -182,9 +182,13 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
             "checks": [c.as_dict() for c in outcome.checks], "passed": outcome.passed, "notes": outcome.notes,
         }
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        if out.exists():
-            shutil.rmtree(out)
+        old = None
+        if out.exists():  # swap: DIR is always either the previous run or this one, complete
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}-old-"))
+            os.replace(out, old / out.name)
         os.replace(tmp, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -55,8 +55,6 @@ def _expression(text: str) -> str:
     return text
 
 
-
-
 # -- blocks --------------------------------------------------------------------------------
 class BlockSpec(_Strict):
     """One block: exactly one of ``model`` (registered name), ``fmu`` (path) or ``field`` (field name)."""

@@ -57,6 +57,15 @@ def test_invalid_input_exits_2_and_writes_nothing(study_file, tmp_path, capsys):
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "tiny.yaml"]
 
 
+def test_a_second_run_replaces_the_first(study_file, tmp_path):
+    out = tmp_path / "out"
+    run_study(study_file, out)
+    (out / "stale.txt").write_text("from before")
+    run_study(study_file, out)
+    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "tiny.yaml"]
+
+
 def test_interrupted_run_leaves_no_half_written_dir(study_file, tmp_path, monkeypatch):
     out = tmp_path / "out"
     out.mkdir()
