@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .problem import GridProblem
-from .solvers import GridSolution, log_u_of, build_problem, solve_linear
+from .solvers import GridSolution, build_problem, log_u_of, solve_linear, unresolved
 from .workspace import Shape
 
 
@@ -68,7 +68,7 @@ def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None
     u[problem.fixed] = problem.values[problem.fixed]
     u[box] = u_box
     if solution.log_u is not None:
-        new = GridSolution(ws, solution.spec, problem, 1.0 - u, log_u_of(ws, u, problem), info)
+        new = GridSolution(ws, solution.spec, problem, 1.0 - u, log_u_of(ws, u, problem, unresolved(info, solution.spec)), info)
     else:
         new = GridSolution(ws, solution.spec, problem, u, None, info)
     return new, IncrementalInfo((r0, r1, c0, c1), local.fixed.size, time.perf_counter() - t0, info.residual)

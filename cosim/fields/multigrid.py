@@ -24,10 +24,11 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+import scipy.linalg  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
-_COARSEST_CELLS = 64
+_COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to call) / large grids
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned: 0.5..2 -> 14..9 iterations)
 
 
@@ -403,7 +404,8 @@ class MultigridPreconditioner:
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
         if inner_x.size and inner_y.size and (inner_x == inner_x.flat[0]).all() and (inner_y == inner_y.flat[0]).all():
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
-        while self.levels[-1].free.size > _COARSEST_CELLS and min(self.levels[-1].free.shape) > 2:
+        coarsest = _COARSEST_CELLS[problem.fixed.size >= 1 << 16]
+        while self.levels[-1].free.size > coarsest and min(self.levels[-1].free.shape) > 2:
             self.levels.append(_coarsen(self.levels[-1]))
         self._coarse_inverse()
         self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
@@ -421,7 +423,11 @@ class MultigridPreconditioner:
             a[p.ravel(), q.ravel()] -= c.ravel()
             a[q.ravel(), p.ravel()] -= c.ravel()
         self._coarse_cells = cells
-        self._coarse_pinv = np.linalg.pinv(a[np.ix_(cells, cells)], hermitian=True) if cells.size else np.zeros((0, 0))
+        a = a[np.ix_(cells, cells)]
+        try:  # SPD unless a coarse region lost every Dirichlet coupling; then the pseudo-inverse
+            self._coarse_pinv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(a), np.eye(len(cells)))
+        except np.linalg.LinAlgError:
+            self._coarse_pinv = np.linalg.pinv(a, hermitian=True)
 
     def _cycle(self, k: int, f: np.ndarray) -> np.ndarray:
         lv, e = self.levels[k], self._e[k]

@@ -152,9 +152,15 @@ def solve_linear(problem: GridProblem, backend: str = "auto", tol: float = 1e-8,
     return solve_multigrid(problem, tol=tol, x0=x0)
 
 
-def log_u_of(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
-    """log U on free cells (and the target), -inf on walls and obstacles."""
+def log_u_of(ws: Workspace, u: np.ndarray, problem: GridProblem, floor: float = 0.0) -> np.ndarray:
+    """log U on free cells (and the target), -inf on walls and obstacles.
+
+    ``floor``: an iterative solve resolves U only down to about its tolerance (below that it
+    may even turn negative), so its U is floored there; the guidance is then flat where
+    1 - V < floor.  Direct solves are componentwise accurate and need no floor.
+    """
     free = ~problem.fixed | problem.anchor
+    u = np.maximum(u, floor)
     if (u[free] <= 1e-300).any():
         n = int((u[free] <= 1e-300).sum())
         raise FieldError(f"{ws.source}: the Dirichlet field is too flat for double precision in {n} free cells "
@@ -162,6 +168,11 @@ def log_u_of(ws: Workspace, u: np.ndarray, problem: GridProblem) -> np.ndarray:
     logu = np.full(u.shape, -np.inf)
     logu[free] = np.log(u[free])
     return logu
+
+
+def unresolved(info: SolveInfo, spec: SolverSpec) -> float:
+    """The level of U below which a solve does not resolve it (0 for the direct solve)."""
+    return 0.0 if info.method == "splu" else 1e-3 * spec.tol
 
 
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
@@ -173,5 +184,5 @@ def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     problem = build_problem(ws, spec)
     u, info = solve_linear(problem, spec.backend, spec.tol)
     if spec.method == "dirichlet":
-        return GridSolution(ws, spec, problem, 1.0 - u, log_u_of(ws, u, problem), info)
+        return GridSolution(ws, spec, problem, 1.0 - u, log_u_of(ws, u, problem, unresolved(info, spec)), info)
     return GridSolution(ws, spec, problem, u, None, info)
