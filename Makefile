@@ -13,7 +13,8 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/python -m cosim.demo --out out/demo
+	$(BIN)/cosim run studies/paper/7_8_antipodal_start.yaml --out out/demo
+	@echo "plots and results: out/demo/ (trajectory.png, position.png, motion.png, controls.png, summary.json)"
 
 test: $(STAMP)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 -q
