@@ -130,8 +130,11 @@ def build_problem(ws: Workspace, spec: SolverSpec,
             raise FieldError(f"{ws.source}: target_direction must be a non-zero vector")
         eps = spec.epsilon if spec.epsilon is not None else 3 * max(ws.hx, ws.hy)
         points.append((ws.target + eps * h / np.linalg.norm(h), 1.0, "X_T + eps h"))  # eq 3
-    for p, v, name in points:
-        cell = _point_cell(ws, p, name)
+    cells = [_point_cell(ws, p, name) for p, _, name in points]
+    if len(cells) == 3 and cells[2] == cells[0]:
+        raise FieldError(f"{ws.source}: solver.epsilon {eps:g} puts X_T + eps h in the target's grid cell; "
+                         f"use at least one cell ({max(ws.hx, ws.hy):g})")
+    for cell, (_, v, _) in zip(cells, points):
         fixed[cell], values[cell], anchor[cell] = True, v, True
     if ws.cell_of(ws.start) == target:
         raise FieldError(f"{ws.source}: start {ws.start.tolist()} and target {ws.target.tolist()} share one grid cell")

@@ -176,8 +176,8 @@ class Workspace:
 
     def cell_of(self, point: np.ndarray) -> tuple[int, int]:
         """(row, column) of the cell containing ``point``."""
-        j = int(np.clip((point[0] - self.extent[0]) // self.hx, 0, self.nx - 1))
-        i = int(np.clip((point[1] - self.extent[2]) // self.hy, 0, self.ny - 1))
+        j = int(np.clip(np.floor((point[0] - self.extent[0]) / self.hx), 0, self.nx - 1))
+        i = int(np.clip(np.floor((point[1] - self.extent[2]) / self.hy), 0, self.ny - 1))
         return i, j
 
     def in_domain(self, points: np.ndarray) -> np.ndarray:

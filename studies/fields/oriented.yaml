@@ -4,7 +4,7 @@ workspace:
   extent: [0, 20, 0, 20]
   resolution: 0.1
   start: [3, 15]
-  target: [12, 8]
+  target: [12.05, 8.05]   # a cell centre
   target_direction: [0, 1]
   obstacles:
     - {type: circle, center: [8, 12], radius: 2}

@@ -72,15 +72,20 @@ def arrival_heading(field):
     return d / np.linalg.norm(d)
 
 
-def test_oriented_field_arrives_moving_along_h(studies):
-    """Eq 3's V(X_T + eps h) = 1 makes the path enter the target from the -h side moving with +h;
-    with eq 1 alone the same start arrives moving against h.  (The dipole fixes the side of
-    arrival, not the exact heading: here about 55 degrees off h.)"""
-    field = load_field(studies / "oriented.yaml")
-    h = np.asarray(field.workspace.spec.target_direction, float)
-    assert np.dot(arrival_heading(field), h) > 0.5
+@pytest.mark.parametrize("h", [(0, 1), (0, -1), (1, 0), (-1, 0), (1, 1)])
+def test_oriented_field_arrives_moving_along_h(studies, h):
+    """Eq 3's V(X_T + eps h) = 1 makes the path enter the target moving with +h.  The dipole
+    fixes the half-plane of arrival, not the exact heading: cos(angle to h) is 0.43 to 0.99
+    for these five h from the same start."""
+    data = yaml.safe_load((studies / "oriented.yaml").read_text())
+    data["workspace"]["target_direction"] = list(h)
+    h = np.asarray(h, float) / np.linalg.norm(h)
+    assert np.dot(arrival_heading(load_field(data)), h) > 0.4
+
+
+def test_without_eq3_the_arrival_heading_is_not_controlled(studies):
     plain = load_field({**yaml.safe_load((studies / "oriented.yaml").read_text()), "solver": {"method": "neumann"}})
-    assert np.dot(arrival_heading(plain), h) < 0.0
+    assert np.dot(arrival_heading(plain), [0, -1]) < 0.0  # eq 3 with h = (0, -1) arrives with +0.43
 
 
 def in_regions(field, p):

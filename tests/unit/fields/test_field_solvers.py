@@ -135,3 +135,28 @@ def test_discrete_maximum_principle(studies, name, method):
     assert not strict_min.any() and not strict_max.any()
     assert u[free].min() >= problem.values[problem.fixed].min() - 1e-12
     assert u[free].max() <= problem.values[problem.fixed].max() + 1e-12
+
+
+@pytest.mark.parametrize("method", ["neumann", "oriented"])
+def test_multigrid_matches_sparse_lu_on_no_flux_problems(studies, method):
+    """Eq 1 and eq 3: only point constraints hold V; obstacles and walls are no-flux."""
+    import yaml
+
+    data = yaml.safe_load((studies / "oriented.yaml").read_text())["workspace"]
+    data["obstacles"] = data["obstacles"] + [{"type": "rectangle", "min": [12, 11], "max": [19, 12]}]
+    ws = Workspace(WorkspaceSpec(**data))
+    problem = build_problem(ws, SolverSpec(method=method, epsilon=0.5))
+    u, info = solve_multigrid(problem, tol=1e-10)
+    assert info.residual <= 1e-10 and info.iterations < 30
+    d, _ = solve_linear(problem, "direct")
+    assert np.abs(u - d).max() < 1e-7
+
+
+def test_eq3_offset_must_leave_the_target_cell(studies):
+    import yaml
+
+    from cosim.fields import FieldError, load_field
+
+    data = yaml.safe_load((studies / "oriented.yaml").read_text())
+    with pytest.raises(FieldError, match="solver.epsilon 0.01 puts X_T"):
+        load_field({**data, "solver": {"method": "oriented", "epsilon": 0.01}})
