@@ -35,14 +35,17 @@ def plot_field(field: Field, ax: Axes | None = None, path: np.ndarray | None = N
     blocked = np.zeros(len(pts), bool) if ws is None else ws.inside_obstacle(pts)
     if ws is not None and ws.gamma is not None:
         ax.imshow(ws.gamma, extent=ws.extent, origin="lower", cmap="gray", alpha=0.6)
-    V, _, _ = field.evaluate(pts)
-    label = "V"
     if field.solution is not None and field.solution.log_u is not None:
-        with np.errstate(divide="ignore"):
-            V = np.log10(np.maximum(1.0 - V, 1e-300))
+        # 1 - V underflows in V's double precision; contour the solved log U at the cell centres
+        L = field.solution.log_u / np.log(10.0)
+        cs = ax.contour(ws.x, ws.y, np.where(np.isfinite(L), L, np.nan), levels=levels, cmap="viridis",
+                        linewidths=0.7)
         label = "log10(1 - V)"
-    Z = np.where(blocked, np.nan, V).reshape(xx.shape)
-    cs = ax.contour(xx, yy, Z, levels=levels, cmap="viridis", linewidths=0.7)
+    else:
+        V, _, _ = field.evaluate(pts)
+        Z = np.where(blocked, np.nan, V).reshape(xx.shape)
+        cs = ax.contour(xx, yy, Z, levels=levels, cmap="viridis", linewidths=0.7)
+        label = "V"
     ax.figure.colorbar(cs, ax=ax, shrink=0.8, label=label)
     d = field.direction(pts)
     n = np.linalg.norm(d, axis=1, keepdims=True)
