@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import time
+import types
 from dataclasses import dataclass
 
 # Threads that spin while waiting are costly on a busy 2-core machine (measured: 2 threads went
@@ -240,8 +241,12 @@ def _interpolation_weights(active_c, inv_w):  # pragma: no cover - compiled
 
 def _compiled(fn):
     """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
-    machine small parallel regions cost more in waiting than they save."""
-    return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(fn)
+    machine small parallel regions cost more in waiting than they save.  The parallel one is
+    compiled from a renamed copy: numba's on-disk cache is keyed by the function's name, and two
+    dispatchers of one function would load each other's binaries."""
+    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_parallel", fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = fn.__qualname__ + "_parallel"
+    return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(twin)
 
 
 _SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_U = (
