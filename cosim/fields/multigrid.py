@@ -2,14 +2,18 @@
 
 Why this design: the grid is structured, so the hierarchy is built by plain
 array arithmetic (no sparse matrix products, no AMG setup, which dominate
-pyamg's time), and every kernel is a stencil loop compiled with numba.  The
-V-cycle uses red-black Gauss-Seidel (forward before, reversed after, so the
-preconditioner is symmetric), cell-centred bilinear prolongation with its
-transpose as restriction, and re-discretised coarse conductances (the mean of
-the fine faces under a coarse face, between free cells).  A fixed fine cell that
-a coarse level does not keep (its coarse cell still has free children) becomes a
-"ground" conductance on the coarse diagonal, so obstacles and walls keep acting
-as Dirichlet conditions on every level; CG absorbs the remaining coarse-grid error.
+pyamg's time), and every kernel is a stencil loop compiled with numba (threaded
+on large levels).  The V-cycle uses red-black Gauss-Seidel, each sweep one fused
+pass over memory (red then black before the coarse correction, black then red
+after, so the preconditioner is symmetric), cell-centred bilinear prolongation
+renormalized over the active coarse cells, with its transpose as restriction,
+and re-discretised coarse conductances (half the fine faces under a coarse face,
+between free cells).  A fixed fine cell that a coarse level does not keep (its
+coarse cell still has free children) becomes a "ground" conductance on the coarse
+diagonal, so obstacles and walls keep acting as Dirichlet conditions on every
+level, while no-flux obstacles (inactive cells) do not pull the interpolated
+correction to zero.  With these, 8-10 CG iterations reach 1e-8 from 64^2 to
+2048^2, for Dirichlet, eq 1 and gamma-harmonic problems alike.
 """
 
 from __future__ import annotations
@@ -19,8 +23,8 @@ import time
 import types
 from dataclasses import dataclass
 
-# Threads that spin while waiting are costly on a busy 2-core machine (measured: 2 threads went
-# from 0.34 s to 3.7 s at 1024^2 when another process competed); let idle OpenMP threads sleep.
+# Threads that spin while waiting are costly on a busy 2-core machine (measured at 1024^2 with
+# another process competing: 3.7 s spinning, 0.34 s passive); let idle OpenMP threads sleep.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
@@ -30,7 +34,7 @@ import scipy.linalg  # noqa: E402
 from .problem import GridProblem  # noqa: E402
 
 _COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to call) / large grids
-GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned: 0.5..2 -> 14..9 iterations)
+GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned at 512^2: 0.5 -> 14, 1.5 -> 9 iterations)
 
 
 @numba.njit(inline="always", cache=True)
