@@ -38,9 +38,13 @@ GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tu
 
 
 @numba.njit(inline="always", cache=True)
-def _row(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
+def _row(e, f, cx, cy, inv_diag, i, color, zero):  # pragma: no cover - compiled
     """Gauss-Seidel update of one colour of row i; inv_diag is 0 on fixed cells, which so stay 0."""
     ny, nx = e.shape
+    if zero:  # the sweep starts from e = 0: this colour's neighbours are all zero
+        for j in range((i + color) % 2, nx, 2):
+            e[i, j] = f[i, j] * inv_diag[i, j]
+        return
     for j in range((i + color) % 2, nx, 2):
         s = f[i, j]
         if j > 0:
@@ -54,7 +58,7 @@ def _row(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
         e[i, j] = s * inv_diag[i, j]
 
 
-def _sweep_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - compiled
+def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cover - compiled
     """One red-black sweep, colour ``first`` then the other, in a single pass over memory: the
     second colour of row i-1 is updated right after the first colour of row i.  Rows are split
     into chunks (one per thread); the second colour of each chunk's edge rows waits for all
@@ -65,14 +69,14 @@ def _sweep_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - comp
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
         for i in range(a, b):
-            _row(e, f, cx, cy, inv_diag, i, first)
+            _row(e, f, cx, cy, inv_diag, i, first, zero)
             if i - 1 > a:
-                _row(e, f, cx, cy, inv_diag, i - 1, second)
+                _row(e, f, cx, cy, inv_diag, i - 1, second, False)
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row(e, f, cx, cy, inv_diag, a, second)
+        _row(e, f, cx, cy, inv_diag, a, second, False)
         if b - 1 > a:
-            _row(e, f, cx, cy, inv_diag, b - 1, second)
+            _row(e, f, cx, cy, inv_diag, b - 1, second, False)
 
 
 def _residual_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
@@ -96,9 +100,13 @@ def _residual_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True)
-def _row_u(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
+def _row_u(e, f, cx, cy, inv_diag, i, color, zero):  # pragma: no cover - compiled
     """As ``_row`` with the same conductance cx (cy) on every interior face (scalars)."""
     ny, nx = e.shape
+    if zero:
+        for j in range((i + color) % 2, nx, 2):
+            e[i, j] = f[i, j] * inv_diag[i, j]
+        return
     for j in range((i + color) % 2, nx, 2):
         s = f[i, j]
         if j > 0:
@@ -112,7 +120,7 @@ def _row_u(e, f, cx, cy, inv_diag, i, color):  # pragma: no cover - compiled
         e[i, j] = s * inv_diag[i, j]
 
 
-def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - compiled
+def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cover - compiled
     """``_sweep_py`` for uniform interior conductances (the Dirichlet HPF's finest level): two
     fewer arrays to stream."""
     ny = e.shape[0]
@@ -121,14 +129,14 @@ def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks):  # pragma: no cover - co
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
         for i in range(a, b):
-            _row_u(e, f, cx, cy, inv_diag, i, first)
+            _row_u(e, f, cx, cy, inv_diag, i, first, zero)
             if i - 1 > a:
-                _row_u(e, f, cx, cy, inv_diag, i - 1, second)
+                _row_u(e, f, cx, cy, inv_diag, i - 1, second, False)
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row_u(e, f, cx, cy, inv_diag, a, second)
+        _row_u(e, f, cx, cy, inv_diag, a, second, False)
         if b - 1 > a:
-            _row_u(e, f, cx, cy, inv_diag, b - 1, second)
+            _row_u(e, f, cx, cy, inv_diag, b - 1, second, False)
 
 
 def _residual_u_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
@@ -440,14 +448,14 @@ class MultigridPreconditioner:
 
     def _cycle(self, k: int, f: np.ndarray) -> np.ndarray:
         lv, e = self.levels[k], self._e[k]
-        e.fill(0.0)
         if k == len(self.levels) - 1:
+            e.fill(0.0)
             e.ravel()[self._coarse_cells] = self._coarse_pinv @ f.ravel()[self._coarse_cells]
             return e
         sweep, residual, _, prolong, cx, cy = lv.kernels
         chunks = numba.get_num_threads() if lv.parallel else 1
-        for _ in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks)
+        for n in range(self.smoothing):
+            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0)  # the first from e = 0: no fill needed
         r = self._r[k]
         residual(e, f, cx, cy, lv.diag, r)
         nxt = self.levels[k + 1]
@@ -456,7 +464,7 @@ class MultigridPreconditioner:
         ec = self._cycle(k + 1, fc)
         prolong(ec, e, lv.free, lv.inv_w)
         for _ in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks)
+            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks, False)
         return e
 
     def apply(self, r: np.ndarray) -> np.ndarray:
@@ -524,7 +532,6 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
         rz_new = _dot(r, z)
         _xpby(p, z, rz_new / rz)
         rz = rz_new
-    true = float(np.sqrt(np.sum(mg.residual(x, b, q) ** 2))) / b_norm
-    u = problem.initial()
-    u[free] = x[free]
-    return u, SolveInfo(it, true, time.perf_counter() - t0)
+    mg.residual(x, b, q)
+    true = float(np.sqrt(_dot(q, q))) / b_norm
+    return np.where(free, x, problem.initial()), SolveInfo(it, true, time.perf_counter() - t0)
