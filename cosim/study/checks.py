@@ -21,11 +21,23 @@ from cosim.study.expressions import Expression
 
 @dataclass
 class Run:
-    """One simulated variant: its results and the fields it used (name -> Field)."""
+    """One simulated variant: its results and the fields it used (name -> Field).
+
+    ``stopped`` is the master's reason when the run ended before its stop time (a value
+    not finite or out of its bounds); every check of such a run fails (:func:`evaluate`),
+    since a truncated run can satisfy a bound that the full run would not."""
 
     frame: pd.DataFrame
     fields: Mapping[str, Any] = field(default_factory=dict)
     planner: Callable[[Any, np.ndarray, float], np.ndarray] | None = None  # (field, start, length) -> (n, 2)
+    stopped: str | None = None
+    robot_fields: Mapping[str, Any] = field(default_factory=dict)  # robot block -> the field guiding it (plots)
+
+    def stop_reason(self) -> str:
+        """"run stopped at t=...: why" ("" for a run that reached its stop time)."""
+        if not self.stopped:
+            return ""
+        return f"run stopped at t={float(self.frame['time'].iloc[-1]):g}: {self.stopped}"
 
 
 @dataclass(frozen=True)
@@ -77,8 +89,9 @@ def band(values: np.ndarray, mask: np.ndarray, center: float = 0.0) -> float:
 
 
 def settling_time(time: np.ndarray, values: np.ndarray, target: float, tolerance: float) -> float:
-    """The first time after which |values - target| <= tolerance for good (inf if the last sample is outside)."""
-    outside = np.abs(values - target) > tolerance
+    """The time of the first sample after the last one outside |values - target| <= tolerance
+    (``time[0]`` if none is outside; inf if the last sample is outside). NaN counts as outside."""
+    outside = ~(np.abs(values - target) <= tolerance)
     if outside[-1]:
         return math.inf
     idx = np.flatnonzero(outside)
@@ -239,16 +252,29 @@ def evaluate(check: S.CheckSpec, runs: Mapping[str, Run], metrics: Mapping[str, 
     m = check.measure
     bound = bound_text(check.min, check.max)
     variant = f"{m.numerator}/{m.denominator}" if isinstance(m, S.Ratio) else m.variant
+    used = (m.numerator, m.denominator) if isinstance(m, S.Ratio) else (m.variant,)
+    stopped = "; ".join(f"variant {v!r}: {runs[v].stop_reason()}" if isinstance(m, S.Ratio) else runs[v].stop_reason()
+                        for v in dict.fromkeys(used) if v in runs and runs[v].stopped)
     try:
         if isinstance(m, S.Ratio):
-            num, den = metrics[m.numerator][m.metric], metrics[m.denominator][m.metric]
-            value = num / den if den != 0 else math.inf
+            value = ratio(metrics[m.numerator][m.metric], metrics[m.denominator][m.metric])
         else:
             value = measure(m, runs[m.variant])
     except ValueError as exc:  # e.g. a run that stopped before the check's window
-        return CheckResult(check.name, math.nan, bound, False, variant, check.claim, str(exc))
+        return CheckResult(check.name, math.nan, bound, False, variant, check.claim, stopped or str(exc))
+    if stopped:  # measured on a truncated run: reported, never passed
+        return CheckResult(check.name, float(value), bound, False, variant, check.claim, stopped)
     return CheckResult(check.name, float(value), bound, passes(float(value), check.min, check.max), variant,
                        check.claim)
+
+
+def ratio(num: float, den: float) -> float:
+    """num / den; 0 / 0 (and NaN in either) is NaN, which fails every bound; x / 0 is a signed inf."""
+    if math.isnan(num) or math.isnan(den) or (num == 0 and den == 0):
+        return math.nan
+    if den == 0:
+        return math.copysign(math.inf, num) * math.copysign(1.0, den)
+    return num / den
 
 
 def safe_measure(m: Any, run: Run) -> float:

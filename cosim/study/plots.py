@@ -51,9 +51,14 @@ def draw_field(ax: Any, field: Any, extent: Sequence[float]) -> None:
     ax.quiver(X, Y, gx / norm, gy / norm, color="tab:blue", alpha=0.35, width=0.002)
 
 
+Planner = Callable[[str, np.ndarray, float], "np.ndarray | None"]  # (robot, start, length) -> path over its field
+
+
 def trajectory(ax: Any, runs: Mapping[str, pd.DataFrame], robots: Sequence[str], field: Any | None,
-               planner: Callable[[np.ndarray, float], np.ndarray] | None) -> None:
-    """xy paths of ``robots`` in each run (label: run name) over the field, with the planner path."""
+               planner: Planner | None) -> list[np.ndarray]:
+    """xy paths of ``robots`` in each run (label: run name) over ``field``, with each robot's
+    planner path (``planner(robot, start, length)``: over that robot's own field; None: none).
+    Returns the planner paths drawn."""
     paths = [f[[f"{r}.x", f"{r}.y"]].to_numpy() for f in runs.values() for r in robots]
     if field is not None:
         extent = _extent(field, paths)
@@ -61,12 +66,15 @@ def trajectory(ax: Any, runs: Mapping[str, pd.DataFrame], robots: Sequence[str],
         ax.set_xlim(extent[0], extent[1])
         ax.set_ylim(extent[2], extent[3])
     first = next(iter(runs.values()))
+    drawn: list[np.ndarray] = []
     if planner is not None:
         for r in robots:
-            p0 = first[[f"{r}.x", f"{r}.y"]].to_numpy()[0]
             p = first[[f"{r}.x", f"{r}.y"]].to_numpy()
-            path = planner(p0, float(np.sum(np.hypot(*np.diff(p, axis=0).T))))
-            ax.plot(path[:, 0], path[:, 1], ":", color="k", lw=2, label=f"planner (eq 2) from {r}")
+            path = planner(r, p[0], float(np.sum(np.hypot(*np.diff(p, axis=0).T))))
+            if path is None:
+                continue
+            drawn.append(path)
+            ax.plot(path[:, 0], path[:, 1], ":", lw=2, label=f"planner (eq 2) from {r}, its own field")
     for name, frame in runs.items():
         for r in robots:
             p = frame[[f"{r}.x", f"{r}.y"]].to_numpy()
@@ -78,6 +86,7 @@ def trajectory(ax: Any, runs: Mapping[str, pd.DataFrame], robots: Sequence[str],
     ratio = (x1 - x0) / max(y1 - y0, 1e-12)
     ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal" if 0.25 < ratio < 4 else "auto")  # long runs: stretch y
     ax.legend(fontsize=7, loc="best")
+    return drawn
 
 
 def _time_plot(frame: pd.DataFrame, rows: Sequence[tuple[str, Sequence[str]]], title: str) -> Any:
@@ -95,7 +104,7 @@ def _time_plot(frame: pd.DataFrame, rows: Sequence[tuple[str, Sequence[str]]], t
 
 
 def write_plots(out: Path, frame: pd.DataFrame, which: Sequence[str], robots: Sequence[str], controls: Sequence[str],
-                field: Any | None, planner: Callable[[np.ndarray, float], np.ndarray] | None, title: str,
+                field: Any | None, planner: Planner | None, title: str,
                 compare: Mapping[str, pd.DataFrame] | None = None) -> list[str]:
     """Write the requested plots of one run into ``out``; returns the file names."""
     written: list[str] = []

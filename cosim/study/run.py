@@ -143,7 +143,9 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
             bar.update(1)
             if stopped:
                 notes.setdefault(v, {})["stopped"] = stopped
-            runs[v] = Run(frame, fields[v], planner)
+            robots = _robots(b.config, list(frame.columns))
+            runs[v] = Run(frame, fields[v], planner, stopped,
+                          {r: f for r in robots if (f := _robot_field(b.config, b, r, fields[v])) is not None})
     metrics = {v: {name: safe_measure(m.model_copy(update={"variant": v}), runs[v])
                    for name, m in cfg.metrics.items()} for v in runs}
     checks = [evaluate(c, runs, metrics) for c in cfg.checks]
@@ -170,8 +172,11 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
             robots = _robots(b.config, list(run.frame.columns))
             controls = cfg.outputs.controls or [b.sources[f"{r}.{i}"] for r in robots
                                                 for i in b.system.blocks[r].inputs if f"{r}.{i}" in b.sources]
-            fld = _robot_field(b.config, b, robots[0], dict(run.fields)) if robots else None
-            planner = (lambda p0, length, f=fld, paths=run.planner: paths(f, p0, length)) if fld is not None else None
+            fld = run.robot_fields.get(robots[0]) if robots else None  # the background: the first robot's field
+            planner = None
+            if run.planner is not None and run.robot_fields:  # each robot's planner path over its own field
+                planner = (lambda robot, p0, length, own=run.robot_fields, paths=run.planner:
+                           paths(own[robot], p0, length) if robot in own else None)
             title = cfg.name if v == "base" else f"{cfg.name} ({v})"
             write_plots(where, run.frame, cfg.outputs.plots if robots else [], robots, controls, fld, planner, title,
                         compare=frames if v == "base" else None)

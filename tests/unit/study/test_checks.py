@@ -69,6 +69,50 @@ def test_settling_time():
     assert not C.passes(math.inf, None, 5.0)
 
 
+def test_settling_time_counts_nan_as_outside():
+    y = np.exp(-T)
+    y[700] = np.nan  # a NaN sample at t = 7 after settling (about t = 3)
+    assert C.settling_time(T, y, 0.0, 0.05) == pytest.approx(T[701])
+    y[-1] = np.nan
+    assert C.settling_time(T, y, 0.0, 0.05) == math.inf
+
+
+# every check that has no time window, measured on a run that stopped at t = 3 where it looked fine
+_UNWINDOWED = [
+    ({"type": "band", "signal": "robot.y"}, None, 0.5),
+    ({"type": "settling_time", "signal": "robot.y", "tolerance": 0.5}, None, 5.0),
+    ({"type": "final_distance", "position": "robot", "point": [8.0, 0.0]}, None, 0.5),
+    ({"type": "obstacle_samples", "robot": "robot"}, None, 0),
+    ({"type": "min_distance", "between": ["robot", "other"]}, 0.5, None),
+    ({"type": "lyapunov_increase", "function": "robot.y ** 2"}, None, 0.01),
+    ({"type": "path_deviation", "robot": "robot"}, None, 0.5),
+]
+
+
+@pytest.mark.parametrize("measure, lo, hi", _UNWINDOWED, ids=[m["type"] for m, _, _ in _UNWINDOWED])
+def test_a_stopped_run_fails_every_check(measure, lo, hi):
+    t = T[T <= 3.0]
+    f = _frame(t, robot__x=t + 5, robot__y=0.1 * np.exp(-t), other__x=t, other__y=np.full_like(t, 2.0))
+    planner = np.column_stack([np.linspace(0, 10, 50), np.zeros(50)])
+    fields = {"field": type("F", (), {"workspace": _Box()})()}
+    spec = S.CheckSpec.model_validate({"name": "c", "measure": measure, "min": lo, "max": hi})
+    full = C.Run(f, fields, planner=lambda fld, start, length: planner)
+    assert C.evaluate(spec, {"base": full}, {}).passed  # the same samples without the stop pass
+    stopped = C.Run(f, fields, planner=lambda fld, start, length: planner,
+                    stopped="block 'robot', variable 'v' = nan is not finite at t=3.01")
+    r = C.evaluate(spec, {"base": stopped}, {})
+    assert not r.passed and r.error == "run stopped at t=3: block 'robot', variable 'v' = nan is not finite at t=3.01"
+
+
+def test_a_ratio_of_a_stopped_variant_fails():
+    spec = S.CheckSpec.model_validate({"name": "r", "measure": {"type": "ratio", "metric": "ts", "numerator": "a",
+                                                                 "denominator": "b"}, "min": 2.5})
+    f = _frame(T, robot__y=T)
+    runs = {"a": C.Run(f), "b": C.Run(f, stopped="diverged")}
+    r = C.evaluate(spec, runs, {"a": {"ts": 9.0}, "b": {"ts": 3.0}})
+    assert not r.passed and r.measured == 3.0 and r.error == "variant 'b': run stopped at t=10: diverged"
+
+
 def test_overshoot_present_and_absent():
     under = 1 - np.exp(-T) * np.cos(2 * T)  # crosses 1 and comes back (figure 17)
     over = 1 - np.exp(-T)  # figure 20
@@ -143,9 +187,11 @@ def test_path_fitness_gain():
 
 def test_lyapunov_increase():
     assert C.lyapunov_increase(np.exp(-T)) == 0.0
-    bump = np.exp(-T) + 0.2 * np.exp(-((T - 5) ** 2))
-    assert C.lyapunov_increase(bump) == pytest.approx(np.max(bump - np.minimum.accumulate(bump)))
-    assert C.lyapunov_increase(bump) > 0.1
+    # by hand: falls to 1, rises to 2.5 (+1.5), falls to 0.5, rises to 1.5 (+1.0), ends at 0
+    xi = np.array([4.0, 3.0, 1.0, 2.0, 2.5, 1.5, 0.5, 1.5, 0.0])
+    assert C.lyapunov_increase(xi) == 1.5
+    assert C.lyapunov_increase(xi[5:]) == 1.0  # from 1.5: the running minimum 0.5, then 1.5
+    assert C.lyapunov_increase(np.array([1.0, 1.0, 1.0])) == 0.0  # constant: non-increasing
 
 
 def test_ratio_and_bounds():
@@ -153,5 +199,11 @@ def test_ratio_and_bounds():
                                                                  "denominator": "b"}, "min": 2.5})
     assert C.evaluate(spec, {}, {"a": {"ts": 9.0}, "b": {"ts": 3.0}}).passed
     assert not C.evaluate(spec, {}, {"a": {"ts": 6.0}, "b": {"ts": 3.0}}).passed
+    zero = C.evaluate(spec, {}, {"a": {"ts": 0.0}, "b": {"ts": 0.0}})  # 0 / 0: undefined, fails any bound
+    assert not zero.passed and math.isnan(zero.measured)
+    assert C.evaluate(spec, {}, {"a": {"ts": 2.0}, "b": {"ts": 0.0}}).measured == math.inf
+    assert C.ratio(-2.0, 0.0) == -math.inf and math.isnan(C.ratio(math.nan, 1.0))
+    at_most = S.CheckSpec.model_validate({**spec.model_dump(), "min": None, "max": 0.5})
+    assert not C.evaluate(at_most, {}, {"a": {"ts": 0.0}, "b": {"ts": 0.0}}).passed
     assert not C.passes(math.nan, 0.0, 1.0)
     assert C.bound_text(1.0, 2.0) == "[1, 2]" and C.bound_text(None, 2.0) == "<= 2"

@@ -119,7 +119,8 @@ def test_a_diverging_run_stops_and_its_late_checks_fail(study_text, tmp_path):
     frame = outcome.runs["base"].frame
     assert frame["time"].iloc[-1] < 1.5 and frame["robot.x"].max() <= 0.5
     (check,) = outcome.checks
-    assert not check.passed and np.isnan(check.measured) and "no samples" in check.error
+    assert not check.passed and np.isnan(check.measured)
+    assert check.error == f"run stopped at t={frame['time'].iloc[-1]:g}: {outcome.notes['base']['stopped']}"
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["checks"][0]["measured"] == "nan" and summary["notes"]["base"]["stopped"]
 
@@ -130,3 +131,33 @@ def test_example_studies():
     assert outcome.passed and set(outcome.runs) == {"base", "slow"}
     assert outcome.notes["base"]["saturation"]["C"] == 0.9
     assert load_study(examples / "fsr_fmu_plant.yaml").config.blocks["robot"].fmu.endswith("fsr_kinematic.fmu")
+
+
+def test_each_robot_plots_its_own_planner_path(tmp_path, monkeypatch):
+    """7.11: robot 1 follows the east field, robot 2 the west one; each planner path follows its robot's field."""
+    text = (Path(__file__).resolve().parents[3] / "studies" / "paper" / "7_11_two_robots.yaml").read_text()
+    text = text.replace("stop_time: 20.0", "stop_time: 1.0").replace("quick: {stop_time: 16.0}", "")
+    text = text.replace("after: 12.0", "after: 0.5")
+    seen = []
+    real = run_module.write_plots
+
+    def spy(out, frame, which, robots, controls, field, planner, *args, **kwargs):
+        seen.append((list(robots), planner))
+        return real(out, frame, which, robots, controls, field, planner, *args, **kwargs)
+
+    monkeypatch.setattr(run_module, "write_plots", spy)
+    outcome = run_study(load_study(text, source="s.yaml"), tmp_path / "out")
+    (robots, planner), = seen
+    assert robots == ["robot1", "robot2"]
+    run = outcome.runs["base"]
+    assert run.robot_fields["robot1"] is run.fields["east"] and run.robot_fields["robot2"] is run.fields["west"]
+    east = planner("robot1", np.array([-8.0, -1.0]), 4.0)
+    west = planner("robot2", np.array([8.0, 1.0]), 4.0)
+    assert east[-1, 0] > -8.0 + 2.0 and west[-1, 0] < 8.0 - 2.0  # along +x and along -x
+    import matplotlib.pyplot as plt
+
+    from cosim.study.plots import trajectory
+    fig, ax = plt.subplots()
+    drawn = trajectory(ax, {"run": run.frame}, robots, run.robot_fields["robot1"], planner)
+    plt.close(fig)
+    assert len(drawn) == 2 and drawn[0][-1, 0] > drawn[0][0, 0] and drawn[1][-1, 0] < drawn[1][0, 0]
