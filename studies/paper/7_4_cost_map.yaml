@@ -3,19 +3,23 @@ description: >
   Paper 7.4: the FSR and controller of 7.2 (K1 = 1, K2 = 4, r = L = 1) navigate an
   environment described by a fitness (uncertainty) map with the gamma-harmonic field of
   eq 6. Figure 31's map is not given: we use the field helper's smooth fitness map
-  studies/fields/costmap.yaml (50 x 50 m, start (5, 5), target (45, 45), one forbidden
-  region gamma = 0; guidance = the normalized direction of -grad V at speed 1).
-  The initial heading is aligned with the field: theta(0) = arg(-grad V(5, 5)) = -2.4823
-  rad (computed from that field; the first check fails if the field changes and the
-  heading is no longer aligned).
+  studies/fields/costmap.yaml (50 x 50 m, source X_S = (5, 5), target (45, 45), one
+  forbidden region gamma = 0; guidance = the normalized direction of -grad V at speed 1).
+  Start: X_S is the source point of eq 6, where -grad V has no defined direction (the
+  interpolated gradient there depends on X_S's offset from its cell centre (5.25, 5.25):
+  arg(-grad V) = -2.48 rad at (5, 5), -0.63 at (5.5, 5), 2.23 at (5, 5.5)). Started at
+  X_S with theta(0) = -2.4823, the "aligned" robot pointed away from the target and the
+  planner's path (which starts from the robot) first ran back to x = 1.4 before turning;
+  the robot cut that corner and delta_m was 3.2 m. So the robot (and with it the
+  planner's path) starts two cells from X_S along the field's flow, at (6, 6), where the
+  field is well defined, with theta(0) = arg(-grad V(6, 6)) = 0.8930 rad (computed from
+  that field; the first check fails if the field changes and the heading is no longer
+  aligned).
   Claims: the robot's path and the planner's path are almost identical; the path moves
   mainly through bright (better-than-average) cells rather than along the straight line.
-  Found: the robot never enters the forbidden region, reaches the target (0.38 m at
-  120 s) and its path's mean fitness beats the straight line's by 0.08; but its path is
-  not almost identical to the planner's: delta_m = 3.2 m (bound 0.5 m), where the
-  planner path turns sharply near the map's left edge and the robot (K2 = 4, speed 1)
-  cuts the corner; the aligned start only makes delta theta(0) = 0 (Prop 2 assumes a
-  uniform field direction, which this field is not).
+  Found (120 s): delta_m = 0.34 m (bound 0.5 m), the path's mean fitness beats the
+  straight line's by 0.25, the robot reaches the target (0.38 m) and never enters the
+  forbidden region.
 
 field: ../fields/costmap.yaml
 
@@ -23,7 +27,7 @@ blocks:
   robot:
     model: fsr_kinematic
     parameters: {r: 1.0, L: 1.0}
-    start: {x: 5.0, y: 5.0, theta: -2.4823}
+    start: {x: 6.0, y: 6.0, theta: 0.8930}
   controller:
     model: sync_kinematic_fsr
     parameters: {K1: 1.0, K2: 4.0, r: 1.0, L: 1.0}

@@ -31,7 +31,6 @@ KNOWN_FAILURES: dict[str, dict[str, str]] = {
     },
     "7_3_robustness_kinematic": {
         "noise+saturation transient marginally affected": "phi capped at 0.5 rad: y swings to 0.83 m"},
-    "7_4_cost_map": {"path close to the planner's path": "delta_m about 3 m where the field turns sharply"},
     "7_6_dynamic_omni_damping": {
         "speed converges to the field's": "omni damping settles at v = K1/(K1+KD1) = 1/3 of the field's speed",
         "Xi non-increasing (eq 51)": "rises by 5e-5 after the start: eq 53 drops d/dt arg(-grad V)"},
