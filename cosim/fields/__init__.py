@@ -2,7 +2,7 @@
 fast solvers, the differentiable field block and the eq 2 gradient-flow path."""
 
 from .block import Field, build_field, grid_field, load_field, parse_field_spec
-from .errors import FieldError
+from .errors import FieldError, FieldWarning
 from .incremental import IncrementalInfo, add_obstacle
 from .multigrid import SolveInfo, solve_multigrid
 from .path import gradient_path, gradient_paths
@@ -12,7 +12,7 @@ from .solvers import GridSolution, SolverSpec, build_problem, solve, solve_linea
 from .workspace import Workspace, WorkspaceSpec
 
 __all__ = [
-    "Field", "FieldError", "GridProblem", "GridSolution", "IncrementalInfo", "SolveInfo", "SolverSpec",
+    "Field", "FieldError", "FieldWarning", "GridProblem", "GridSolution", "IncrementalInfo", "SolveInfo", "SolverSpec",
     "Workspace", "WorkspaceSpec", "add_obstacle", "assemble", "build_field", "build_problem", "grid_field",
     "gradient_path", "gradient_paths", "load_field", "parse_field_spec", "plot_field", "solve",
     "solve_linear", "solve_multigrid",

@@ -50,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{field.name}: {sol.spec.method} on {sol.workspace.nx}x{sol.workspace.ny} cells, "
               f"solve time {info.seconds:.4f} s ({info.method}, {info.iterations} iterations), "
               f"relative residual {info.residual:.2e}{extra}")
+        if info.note:
+            print(f"note: {info.note}")
         _atomic(args.out / "V.npy", lambda p: np.save(p, sol.V))
     else:
         print(f"{field.name}: analytic field ({field.spec.type}); nothing to solve")

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import FieldError
-from .solvers import GridSolution, SolverSpec, build_problem, log_u_of, solve_linear, unresolved
+from .solvers import GridSolution, SolverSpec, build_problem, resolved_log_u, solve_linear
 from .workspace import Workspace
 
 
@@ -90,4 +90,5 @@ def solve_directional(ws: Workspace, spec: SolverSpec) -> GridSolution:
             sigma = tuple(s ** (1 - d.relaxation) * t ** d.relaxation for s, t in zip(sigma, target))
         pattern = new_pattern
     info = type(info)(info.iterations, info.residual, total, info.method)
-    return GridSolution(ws, spec, problem, 1.0 - u, log_u_of(ws, u, problem, unresolved(info, spec)), info, it, residual)
+    u, log_u, info = resolved_log_u(ws, spec, problem, u, info)  # final sigma re-solved by LU if auto hit the floor
+    return GridSolution(ws, spec, problem, 1.0 - u, log_u, info, it, residual)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .problem import GridProblem
-from .solvers import GridSolution, build_problem, log_u_of, solve_linear, unresolved
+from .solvers import GridSolution, build_problem, log_u_of, solve_linear, unflattened, unresolved
 from .workspace import Shape
 
 
@@ -25,7 +25,8 @@ class IncrementalInfo:
 
 
 def _unknown(solution: GridSolution) -> np.ndarray:
-    return 1.0 - solution.V if solution.log_u is not None else solution.V
+    """The solved unknown: U from log U for Dirichlet-type fields (1 - V rounds U < 1e-16 to 0)."""
+    return np.exp(solution.log_u) if solution.log_u is not None else solution.V
 
 
 def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None,
@@ -64,11 +65,16 @@ def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None
     local = GridProblem(problem.cx[r0:r1, c0:c1 + 1], problem.cy[r0:r1 + 1, c0:c1], problem.fixed[box],
                         problem.values[box], problem.anchor[box], ghost)
     u_box, info = solve_linear(local, backend, solution.spec.tol, x0=u_old[box])
-    u = u_old.copy()
-    u[problem.fixed] = problem.values[problem.fixed]
-    u[box] = u_box
-    if solution.log_u is not None:
-        new = GridSolution(ws, solution.spec, problem, 1.0 - u, log_u_of(ws, u, problem, unresolved(info, solution.spec)), info)
+    if solution.log_u is not None:  # no box cell below what the solve resolves (else LU, or an error)
+        u_box, info = unflattened(ws, solution.spec, local, u_box, info, backend)
+    if solution.log_u is not None:  # outside the box V and log U keep their old digits
+        V, log_u = solution.V.copy(), solution.log_u.copy()
+        V[box] = 1.0 - u_box
+        log_u[box] = log_u_of(ws, u_box, local, unresolved(info, solution.spec))
+        new = GridSolution(ws, solution.spec, problem, V, log_u, info)
     else:
+        u = u_old.copy()
+        u[problem.fixed] = problem.values[problem.fixed]
+        u[box] = u_box
         new = GridSolution(ws, solution.spec, problem, u, None, info)
     return new, IncrementalInfo((r0, r1, c0, c1), local.fixed.size, time.perf_counter() - t0, info.residual)

@@ -487,6 +487,7 @@ class SolveInfo:
     residual: float
     seconds: float
     method: str = "gmg-pcg"
+    note: str = ""  # e.g. why "auto" fell back to the direct solver
 
 
 def _load(problem: GridProblem, mg: MultigridPreconditioner) -> np.ndarray:

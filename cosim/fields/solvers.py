@@ -9,19 +9,27 @@
   the paper states no wall condition, so walls are no-flux as in eq 1.
 - ``directional`` (eq 4-5): Dirichlet walls as the classic HPF, with the
   conductivity sigma of eq 5 in Omega'; see :mod:`cosim.fields.directional`.
+
+Backends: ``direct`` (sparse LU), ``multigrid`` (GMG-PCG to ``tol``) and ``auto``
+(direct up to ``DIRECT_LIMIT`` free cells, else multigrid).  For Dirichlet-type fields
+multigrid resolves U only down to ``1e-3 tol``; if any free cell lies below that, the
+guidance there would be flat, so ``auto`` re-solves by LU (``SolveInfo.note`` says so)
+and an explicit ``multigrid`` warns (:class:`FieldWarning`) and records the count in
+``SolveInfo.note`` (see :func:`unflattened`).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 import scipy.sparse.linalg as spl
 from pydantic import BaseModel, ConfigDict, Field as PydField
 
-from .errors import FieldError
+from .errors import FieldError, FieldWarning
 from .multigrid import SolveInfo, solve_multigrid
 from .problem import GridProblem, assemble
 from .workspace import Point, Shape, Workspace
@@ -178,6 +186,49 @@ def unresolved(info: SolveInfo, spec: SolverSpec) -> float:
     return 0.0 if info.method == "splu" else 1e-3 * spec.tol
 
 
+def floored_cells(u: np.ndarray, problem: GridProblem, floor: float) -> int:
+    """How many free cells have U below ``floor`` (where an iterative solve's guidance would be flat)."""
+    if floor <= 0.0:
+        return 0
+    return int((u[~problem.fixed] < floor).sum())
+
+
+def unflattened(ws: Workspace, spec: SolverSpec, problem: GridProblem, u: np.ndarray, info: SolveInfo,
+                backend: str | None = None) -> tuple[np.ndarray, SolveInfo]:
+    """U and info of a Dirichlet-type solve of ``problem``, never silently flat.
+
+    An iterative solve resolves U only down to ``1e-3 tol``; below that log U is floored and
+    the guidance exactly flat (long corridors of a maze: U reaches 1e-80).  If any free cell
+    is below that level, ``backend: auto`` re-solves by sparse LU (componentwise accurate) and
+    says so in ``info.note``; an explicit ``backend: multigrid`` keeps the multigrid result but
+    emits a :class:`FieldWarning` and records the floored cells in ``info.note`` (a handful of
+    cells in far corners is common on large open maps; most of a maze is not).
+    """
+    backend = spec.backend if backend is None else backend
+    floor = unresolved(info, spec)
+    n = floored_cells(u, problem, floor)
+    if not n:
+        return u, info
+    n_free = int((~problem.fixed).sum())
+    if backend != "auto":
+        note = (f"solver.backend {backend!r} resolves U = 1 - V only down to {floor:.1e} (1e-3 * solver.tol "
+                f"{spec.tol:g}); {n} of {n_free} free cells are below it and their guidance is flat; "
+                "use solver.backend: direct (or auto), or method neumann")
+        warnings.warn(FieldWarning(f"{ws.source}: {note}"), stacklevel=2)
+        return u, replace(info, note=note)
+    u, direct = solve_linear(problem, "direct", spec.tol)
+    return u, SolveInfo(direct.iterations, direct.residual, info.seconds + direct.seconds, direct.method,
+                        f"auto: multigrid left {n} of {n_free} free cells below U = {floor:.1e} "
+                        "(flat guidance), re-solved by sparse LU")
+
+
+def resolved_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, u: np.ndarray, info: SolveInfo,
+                   backend: str | None = None) -> tuple[np.ndarray, np.ndarray, SolveInfo]:
+    """(U, log U, info) of a Dirichlet-type solve (see :func:`unflattened`)."""
+    u, info = unflattened(ws, spec, problem, u, info, backend)
+    return u, log_u_of(ws, u, problem, unresolved(info, spec)), info
+
+
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     """Solve the BVP named by ``spec.method`` on ``ws``."""
     if spec.method == "directional":
@@ -187,5 +238,6 @@ def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     problem = build_problem(ws, spec)
     u, info = solve_linear(problem, spec.backend, spec.tol)
     if spec.method == "dirichlet":
-        return GridSolution(ws, spec, problem, 1.0 - u, log_u_of(ws, u, problem, unresolved(info, spec)), info)
+        u, log_u, info = resolved_log_u(ws, spec, problem, u, info)
+        return GridSolution(ws, spec, problem, 1.0 - u, log_u, info)
     return GridSolution(ws, spec, problem, u, None, info)
