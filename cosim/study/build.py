@@ -94,6 +94,10 @@ def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:
             if block not in blocks:
                 raise loaded.error(("variants", variant, what, ref),
                                    f"unknown block {block!r}{_hint(block, list(blocks))}")
+            if blocks[block].field is not None:
+                raise loaded.error(("variants", variant, what, ref),
+                                   f"block {block!r} is a field block (field {blocks[block].field!r}): field blocks "
+                                   f"take no {what}; change the field with the variant's 'fields' key instead")
             merged = {**getattr(blocks[block], what), var: value}
             blocks[block] = blocks[block].model_copy(update={what: merged})
     signals = dict(cfg.signals)
@@ -300,8 +304,11 @@ def stop_time(config: StudyConfig, quick: bool) -> float:
 
 
 def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields: Mapping[str, Any],
-                        quick: bool = False) -> None:
-    """Check the names and times used by metrics, checks and outputs against the built systems."""
+                        quick: bool = False, variant_fields: Mapping[str, Mapping[str, Any]] | None = None) -> None:
+    """Check the names and times used by metrics, checks and outputs against the built systems.
+
+    ``fields`` are the base run's fields; ``variant_fields`` (variant -> name -> Field, as
+    :func:`build_fields` gives) lets the checks on a variant see that variant's fields."""
     cfg = loaded.config
     variants = cfg.variant_names()
 
@@ -344,6 +351,18 @@ def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields:
                 raise loaded.error(path, f"name the field: one of {sorted(fields)}")
             if name is not None and name not in fields:
                 raise loaded.error(path + ("field",), f"unknown field {name!r}{_hint(name, list(fields))}")
+        if isinstance(m, (S.ObstacleSamples, S.PathFitness)):
+            own = (variant_fields or {}).get(m.variant, fields)
+            fld = own[name] if name is not None else next(iter(own.values()), None)
+            ws = getattr(fld, "workspace", None)
+            where = path + (("field",) if name is not None else ("type",))
+            label = f"field {name if name is not None else next(iter(own), '?')!r}"
+            if ws is None:
+                raise loaded.error(where, f"{m.type} needs a field with a workspace (a grid with obstacles or a "
+                                   f"cost map); {label} is analytic (variant {m.variant!r})")
+            if isinstance(m, S.PathFitness) and getattr(ws, "gamma", None) is None:
+                raise loaded.error(where, f"path_fitness_gain needs a field with a gamma (cost) map; {label} has "
+                                   f"none (variant {m.variant!r})")
 
     for mname, m in cfg.metrics.items():
         if isinstance(m, S.Ratio):

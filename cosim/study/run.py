@@ -120,7 +120,7 @@ def prepare(loaded: LoadedStudy, quick: bool = False) -> tuple[dict[str, Built],
         cfg = effective_config(loaded, v)
         rel = {n: 1.0 for n, s in cfg.signals.items() if isinstance(s, S.SaturationSpec) and s.relative is not None}
         built[v] = build_system(loaded, v, fields[v], limits=rel)
-    validate_references(loaded, built, fields["base"], quick)
+    validate_references(loaded, built, fields["base"], quick, variant_fields=fields)
     return built, fields
 
 

@@ -419,9 +419,12 @@ def load_study(path_or_text: str | Path, source: str | None = None) -> LoadedStu
     if source is None:
         path = Path(path_or_text)
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise StudyError(str(path), None, (), f"cannot read the study: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise StudyError(str(path), None, (), f"cannot read the study: not UTF-8 text (byte "
+                             f"0x{exc.object[exc.start]:02x} at offset {exc.start})") from None
         source, base = str(path), path.parent
     else:
         text, base = str(path_or_text), Path(".")

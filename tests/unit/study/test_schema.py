@@ -194,3 +194,45 @@ def test_model_parameters_are_numbers(study_text):
     text = study_text.replace("{K1: 1.0, K2: 4.0}", "{K1: fast, K2: 4.0}")
     err = _error(text, build=True)
     assert err.path == ("blocks", "controller", "parameters", "K1") and "takes a number" in str(err)
+
+
+@pytest.mark.parametrize("measure", ["{type: obstacle_samples, robot: robot}",
+                                     "{type: path_fitness_gain, robot: robot, target: [1.0, 0.0]}"])
+def test_grid_measurements_on_an_analytic_field_fail_before_the_run(study_text, measure):
+    text = study_text + f"  - name: grid\n    measure: {measure}\n    max: 0\n"
+    err = _error(text, build=True)
+    assert err.path == ("checks", 1, "measure", "type") and err.line == _line(text, "name: grid") + 1
+    assert "needs a field with a workspace" in str(err) and "'field' is analytic" in str(err)
+
+
+def test_path_fitness_needs_a_gamma_map(study_text, tmp_path):
+    grid = "field:\n  workspace: {extent: [-5, 5, -5, 5], resolution: 0.5, target: [1, 0]}\n"
+    text = study_text.replace("field:\n  type: centerline\n  speed: 1.0\n  gain: 1.0\n", grid)
+    text += "  - name: fit\n    measure: {type: path_fitness_gain, robot: robot, target: [1.0, 0.0]}\n    min: 0\n"
+    loaded = load_study(text, source="s.yaml")
+    with pytest.raises(StudyError) as info:
+        prepare(loaded)
+    assert info.value.path == ("checks", 1, "measure", "type") and "gamma (cost) map" in str(info.value)
+    obstacles = text.replace("type: path_fitness_gain, robot: robot, target: [1.0, 0.0]",
+                             "type: obstacle_samples, robot: robot")
+    prepare(load_study(obstacles, source="s.yaml"))  # a workspace without a gamma map is enough for obstacles
+
+
+def test_binary_study_file_is_a_study_error(tmp_path, capsys):
+    from cosim.cli import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"name: x\n\xff\xfe\x00garbage")
+    with pytest.raises(StudyError) as info:
+        load_study(bad)
+    assert info.value.source == str(bad) and "not UTF-8" in str(info.value)
+    assert main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
+    assert "not UTF-8" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("what, change", [("parameters", "guidance.speed: 2.0"), ("start", "guidance.x: 1.0")])
+def test_variant_cannot_change_a_field_block(study_text, what, change):
+    text = study_text + f"variants:\n  fast:\n    {what}: {{{change}}}\n"
+    err = _error(text, build=True)
+    assert err.path == ("variants", "fast", what, change.split(":")[0]) and err.line == _line(text, change)
+    assert "'guidance' is a field block" in str(err) and "'fields' key" in str(err)
