@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import re
 from dataclasses import dataclass
+from dataclasses import field as dc_field
 from typing import Any, Mapping
 
 from pydantic import ValidationError
@@ -38,6 +39,7 @@ class Built:
     sources: dict[str, str]  # input "block.var" -> source "block.var" (after signals are inserted)
     relative: dict[str, S.SaturationSpec]  # relative saturations (limits from a reference run)
     columns: list[str]
+    parameters: dict[str, float] = dc_field(default_factory=dict)  # "block.parameter" -> value, for expressions
 
 
 def build_fields(loaded: LoadedStudy, variant: str = "base", cache: dict | None = None) -> dict[str, Any]:
@@ -294,7 +296,9 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
     columns = ["time"] + [f"{b}.{o}" for b, blk in blocks.items() for o in blk.outputs]
     columns += [f"{b}.{s}" for b, blk in blocks.items() for s in getattr(getattr(blk, "model", None), "states", ())
                 if f"{b}.{s}" not in columns]
-    return Built(system, cfg, sources, relative, columns)
+    parameters = {f"{b}.{p.name}": float(p.value) for b, blk in blocks.items() for p in blk.parameters.values()
+                  if isinstance(p.value, (int, float)) and f"{b}.{p.name}" not in columns}
+    return Built(system, cfg, sources, relative, columns, parameters)
 
 
 def stop_time(config: StudyConfig, quick: bool) -> float:
@@ -333,7 +337,7 @@ def validate_references(loaded: LoadedStudy, built: Mapping[str, Built], fields:
         for key in ("signal", "function"):
             if hasattr(m, key):
                 try:
-                    Expression.parse(getattr(m, key)).check_names(cols)
+                    Expression.parse(getattr(m, key)).check_names([*cols, *built[m.variant].parameters])
                 except ExpressionError as exc:
                     raise loaded.error(path + (key,), str(exc)) from None
         for key in ("position", "robot"):

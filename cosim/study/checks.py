@@ -32,6 +32,7 @@ class Run:
     planner: Callable[[Any, np.ndarray, float], np.ndarray] | None = None  # (field, start, length) -> (n, 2)
     stopped: str | None = None
     robot_fields: Mapping[str, Any] = field(default_factory=dict)  # robot block -> the field guiding it (plots)
+    parameters: Mapping[str, float] = field(default_factory=dict)  # "block.parameter" -> value (expressions)
 
     def stop_reason(self) -> str:
         """"run stopped at t=...: why" ("" for a run that reached its stop time)."""
@@ -57,8 +58,15 @@ class CheckResult:
         return {**out, "error": self.error} if self.error else out
 
 
-def _signal(frame: pd.DataFrame, text: str) -> np.ndarray:
-    return Expression.parse(text).evaluate(frame)
+def _signal(run: "Run | pd.DataFrame", text: str) -> np.ndarray:
+    """An expression's values on a run's results; ``block.parameter`` names that are not
+    result columns take the run's parameter values (constants), e.g. ``controller.K1``."""
+    if isinstance(run, pd.DataFrame):
+        return Expression.parse(text).evaluate(run)
+    expr = Expression.parse(text)
+    frame = run.frame
+    consts = {n: float(run.parameters[n]) for n in expr.names if n not in frame.columns and n in run.parameters}
+    return expr.evaluate(frame.assign(**consts) if consts else frame)
 
 
 def _window(frame: pd.DataFrame, after: float = 0.0, until: float | None = None) -> np.ndarray:
@@ -102,7 +110,8 @@ def overshoot(values: np.ndarray, target: float) -> float:
     """Largest excursion past ``target`` on the side away from the start (0: never crosses).
 
     A position component that "crosses its target value and comes back" (figure 17) has a
-    positive overshoot; an over-damped approach (figure 20) has none."""
+    positive overshoot; an over-damped approach (figure 20) has none. A signal that starts
+    exactly at ``target`` has no far side: then any excursion counts (max |values - target|)."""
     side = np.sign(target - values[0])
     if side == 0:
         return float(np.max(np.abs(values - target)))
@@ -204,16 +213,16 @@ def measure(m: Any, run: Run) -> float:
     if isinstance(m, S.FinalDistance):
         return final_distance(f, m.position, m.point, m.by)
     if isinstance(m, S.Band):
-        return band(_signal(f, m.signal), _window(f, m.after), m.center)
+        return band(_signal(run, m.signal), _window(f, m.after), m.center)
     if isinstance(m, S.Extreme):
-        v = _signal(f, m.signal)[_window(f, m.after, m.until)]
+        v = _signal(run, m.signal)[_window(f, m.after, m.until)]
         return float(np.min(v) if m.kind == "min" else np.max(v))
     if isinstance(m, S.SettlingTime):
-        return settling_time(t, _signal(f, m.signal), m.target, m.tolerance)
+        return settling_time(t, _signal(run, m.signal), m.target, m.tolerance)
     if isinstance(m, S.Overshoot):
-        return overshoot(_signal(f, m.signal), m.target)
+        return overshoot(_signal(run, m.signal), m.target)
     if isinstance(m, S.SignTime):
-        return sign_time(t, _signal(f, m.signal), m.sign, m.tolerance)
+        return sign_time(t, _signal(run, m.signal), m.sign, m.tolerance)
     if isinstance(m, S.PathDeviation):
         if run.planner is None:
             raise ValueError("path_deviation needs the planner's path")
@@ -226,7 +235,7 @@ def measure(m: Any, run: Run) -> float:
     if isinstance(m, S.ObstacleSamples):
         return float(obstacle_samples(xy(f, m.robot), _field(run, m.field).workspace))
     if isinstance(m, S.LyapunovIncrease):
-        return lyapunov_increase(_signal(f, m.function)[_window(f, m.after)])
+        return lyapunov_increase(_signal(run, m.function)[_window(f, m.after)])
     if isinstance(m, S.PathFitness):
         return path_fitness_gain(xy(f, m.robot), _field(run, m.field).workspace, m.target)
     raise TypeError(f"not a run measurement: {type(m).__name__}")

@@ -145,7 +145,8 @@ def run_study(study: str | Path | LoadedStudy, out_dir: str | Path | None, quick
                 notes.setdefault(v, {})["stopped"] = stopped
             robots = _robots(b.config, list(frame.columns))
             runs[v] = Run(frame, fields[v], planner, stopped,
-                          {r: f for r in robots if (f := _robot_field(b.config, b, r, fields[v])) is not None})
+                          {r: f for r in robots if (f := _robot_field(b.config, b, r, fields[v])) is not None},
+                          b.parameters)
     metrics = {v: {name: safe_measure(m.model_copy(update={"variant": v}), runs[v])
                    for name, m in cfg.metrics.items()} for v in runs}
     checks = [evaluate(c, runs, metrics) for c in cfg.checks]
@@ -187,6 +188,7 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
             "checks": [c.as_dict() for c in outcome.checks], "passed": outcome.passed, "notes": outcome.notes,
         }
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700: DIR gets the mode mkdir would give it
         old = None
         if out.exists():  # swap: DIR is always either the previous run or this one, complete
             old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}-old-"))
@@ -198,6 +200,13 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _umask() -> int:
+    """The process umask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _json(x: float) -> float | str:

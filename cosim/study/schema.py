@@ -235,7 +235,9 @@ class Extreme(_Measure):
 
 
 class SettlingTime(_Measure):
-    """The last time |signal - target| > tolerance (inf if still outside at the end)."""
+    """The time of the first sample after the last one with |signal - target| > tolerance
+    (a NaN sample counts as outside): the first sample time if never outside, inf if the
+    last sample is outside."""
 
     type: Literal["settling_time"]
     signal: str = _signal_field()
@@ -245,7 +247,9 @@ class SettlingTime(_Measure):
 
 
 class Overshoot(_Measure):
-    """Largest excursion of the signal past ``target`` on the side away from its start."""
+    """Largest excursion of the signal past ``target`` on the side away from its start (0 if
+    it never crosses). A signal that starts exactly at ``target`` has no "far side": then
+    any excursion counts, the result is max |signal - target| (0 only if it stays put)."""
 
     type: Literal["overshoot"]
     signal: str = _signal_field()
@@ -333,6 +337,8 @@ class CheckSpec(_Strict):
     def _bound(self) -> "CheckSpec":
         if self.max is None and self.min is None:
             raise ValueError("a check needs a bound: 'max', 'min' or both")
+        if self.max is not None and self.min is not None and self.min > self.max:
+            raise ValueError(f"min {self.min:g} > max {self.max:g}: no value can pass")
         return self
 
 

@@ -65,5 +65,5 @@ checks:
     max: 0.02
   - name: Xi non-increasing (eq 51)
     claim: "Prop 5 (KD1 > K1): Xi = K1 M V + K2 I dtheta^2/2 + I omega^2/2 + M v^2/2 does not increase (eq 55)"
-    measure: {type: lyapunov_increase, function: "1.0 * 1.0 * guidance.V + 0.5 * 4.0 * 0.125 * controller.delta_theta**2 + 0.5 * 0.125 * robot.omega**2 + 0.5 * 1.0 * robot.v**2"}
+    measure: {type: lyapunov_increase, function: "controller.K1 * robot.M * guidance.V + 0.5 * controller.K2 * robot.I * controller.delta_theta**2 + 0.5 * robot.I * robot.omega**2 + 0.5 * robot.M * robot.v**2"}
     max: 1.0e-6

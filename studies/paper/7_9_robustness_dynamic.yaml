@@ -98,7 +98,7 @@ checks:
   - name: 85 % saturation is slower
     claim: "85 % saturation slows the response a little"
     measure: {type: ratio, metric: y_settling, numerator: sat85, denominator: base}
-    min: 1.0
+    min: 1.01  # strictly slower (1 % or more): 1.0 would also pass if saturation had no effect
   - name: 95 % saturation degrades
     claim: "an abrupt change in the quality of the response at 95 % saturation (figure 52)"
     measure: {type: ratio, metric: y_settling, numerator: sat95, denominator: base}

@@ -207,3 +207,24 @@ def test_ratio_and_bounds():
     assert not C.evaluate(at_most, {}, {"a": {"ts": 0.0}, "b": {"ts": 0.0}}).passed
     assert not C.passes(math.nan, 0.0, 1.0)
     assert C.bound_text(1.0, 2.0) == "[1, 2]" and C.bound_text(None, 2.0) == "<= 2"
+
+
+def test_expressions_read_block_parameters():
+    f = _frame(T, robot__v=np.full_like(T, 2.0))
+    run = C.Run(f, parameters={"controller.K1": 3.0, "robot.M": 0.5})
+    spec = S.CheckSpec.model_validate({"name": "e", "measure": {"type": "extreme", "kind": "max",
+                                                                "signal": "controller.K1 * robot.M * robot.v**2"},
+                                       "max": 6.0})
+    r = C.evaluate(spec, {"base": run}, {})
+    assert r.measured == pytest.approx(3.0 * 0.5 * 4.0) and r.passed
+    assert "controller.K1" not in f.columns  # the results are not changed
+
+
+def test_check_bounds_must_be_ordered():
+    with pytest.raises(ValueError, match="min 2 > max 1"):
+        S.CheckSpec.model_validate({"name": "c", "measure": {"type": "band", "signal": "robot.y"}, "min": 2, "max": 1})
+
+
+def test_overshoot_from_the_target_counts_any_excursion():
+    assert C.overshoot(np.array([1.0, 1.3, 0.8, 1.0]), 1.0) == pytest.approx(0.3)
+    assert C.overshoot(np.ones(5), 1.0) == 0.0

@@ -138,6 +138,7 @@ def test_each_robot_plots_its_own_planner_path(tmp_path, monkeypatch):
     text = (Path(__file__).resolve().parents[3] / "studies" / "paper" / "7_11_two_robots.yaml").read_text()
     text = text.replace("stop_time: 20.0", "stop_time: 1.0").replace("quick: {stop_time: 16.0}", "")
     text = text.replace("after: 12.0", "after: 0.5")
+    text = text.replace("plots: [trajectory, position, motion, controls, distance]", "plots: [trajectory]")
     seen = []
     real = run_module.write_plots
 
@@ -161,3 +162,16 @@ def test_each_robot_plots_its_own_planner_path(tmp_path, monkeypatch):
     drawn = trajectory(ax, {"run": run.frame}, robots, run.robot_fields["robot1"], planner)
     plt.close(fig)
     assert len(drawn) == 2 and drawn[0][-1, 0] > drawn[0][0, 0] and drawn[1][-1, 0] < drawn[1][0, 0]
+
+
+@pytest.mark.parametrize("umask", [0o027])
+def test_the_output_folder_gets_the_umask_mode(study_file, tmp_path, umask):
+    import os
+    import stat
+
+    old = os.umask(umask)
+    try:
+        run_study(study_file, tmp_path / "out")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "out").stat().st_mode) == 0o777 & ~umask

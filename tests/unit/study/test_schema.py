@@ -236,3 +236,14 @@ def test_variant_cannot_change_a_field_block(study_text, what, change):
     err = _error(text, build=True)
     assert err.path == ("variants", "fast", what, change.split(":")[0]) and err.line == _line(text, change)
     assert "'guidance' is a field block" in str(err) and "'fields' key" in str(err)
+
+
+def test_lyapunov_expression_uses_the_variants_parameters(study_text):
+    text = study_text + ("  - name: xi\n    measure: {type: lyapunov_increase, function: \"controller.K1 * guidance.V\","
+                         " variant: k1_4}\n    max: 1.0e9\n"
+                         "variants:\n  k1_4:\n    parameters: {controller.K1: 4.0}\n")
+    built, _ = prepare(load_study(text, source="s.yaml"))
+    assert built["base"].parameters["controller.K1"] == 1.0 and built["k1_4"].parameters["controller.K1"] == 4.0
+    bad = text.replace("controller.K1 * guidance.V", "controller.K9 * guidance.V")
+    err = _error(bad, build=True)
+    assert err.path == ("checks", 1, "measure", "function") and "unknown variable 'controller.K9'" in str(err)
