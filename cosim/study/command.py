@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(outcome.checks))
     for c in outcome.checks:
         if c.error:
-            print(f"  {c.name}: not measured: {c.error}")
+            print(f"  {c.name}: {'not measured' if c.measured != c.measured else 'failed'}: {c.error}")
     failed = [c.name for c in outcome.checks if not c.passed]
     print(f"{len(outcome.checks) - len(failed)} of {len(outcome.checks)} checks pass"
           + (f"; failed: {', '.join(failed)}" if failed else ""))
