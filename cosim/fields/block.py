@@ -24,7 +24,7 @@ from scipy import ndimage
 from scipy.interpolate import NdBSpline
 
 from .errors import FieldError
-from .formula import parse_expression
+from .formula import ExpressionError, parse_expression
 from .solvers import GridSolution, solve
 from .spec import (CenterlineFieldSpec, FieldSpec, FormulaFieldSpec, GridFieldSpec, GuidanceSpec,
                    PointFieldSpec)
@@ -119,10 +119,10 @@ def formula_field(spec: FormulaFieldSpec, source: str = "field") -> Field:
     def V_of(x, y):
         names = {"x": x, "y": y, **spec.parameters}
         try:
-            V = parse_expression(spec.V, names, f"{source}: V")
+            V = ca.SX(parse_expression(spec.V, names, f"{source}: V"))
             gx = -ca.gradient(V, x) if spec.gx is None else parse_expression(spec.gx, names, f"{source}: gx")
             gy = -ca.gradient(V, y) if spec.gy is None else parse_expression(spec.gy, names, f"{source}: gy")
-        except ValueError as exc:
+        except ExpressionError as exc:
             raise FieldError(str(exc)) from None
         return V + 0 * x, gx + 0 * x, gy + 0 * x
 

@@ -1,11 +1,15 @@
 """The field block: casadi gradient vs finite differences of V, MX/SX composition,
 the spline vs its numpy twin, guidance modes and the analytic fields."""
 
+import argparse
+import re
+
 import casadi as ca
 import numpy as np
 import pytest
 
 from cosim.fields import FieldError, load_field
+from cosim.fields.command import run
 
 
 def fd_gradient(field, p, h=1e-5):
@@ -124,3 +128,21 @@ def test_formula_field(studies):
 def test_formula_rejects_anything_but_named_math(formula, pattern):
     with pytest.raises(FieldError, match=pattern):
         load_field({"type": "formula", "V": formula})
+
+
+@pytest.mark.parametrize("formula,pattern", [
+    ("sin(x, y)", r"V: sin\(\) takes 1 argument, got 2"),
+    ("1/0", "V: cannot evaluate '1/0': ZeroDivisionError"),
+    ("10**10**10", "V: cannot evaluate .*OverflowError"),
+    ("tanh(x) * pi + min(x, y) + sign(y)", None),  # one vocabulary with study expressions
+])
+def test_cosim_field_reports_bad_formulas_without_a_traceback(tmp_path, capsys, formula, pattern):
+    path = tmp_path / "f.yaml"
+    path.write_text(f'type: formula\nV: "{formula}"\n')
+    code = run(argparse.Namespace(field=path, out=tmp_path / "out", no_plot=True))
+    err = capsys.readouterr().err
+    if pattern is None:
+        assert code == 0, err
+        return
+    assert code == 2 and err.startswith(f"error: {path}: ") and "Traceback" not in err
+    assert re.search(pattern, err), err
