@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import difflib
-from typing import Iterable
-
 from cosim.blocks.base import RollbackError
+from cosim.near_miss import suggest
 
 __all__ = ["CompositionError", "AlgebraicLoopError", "DivergenceError", "RollbackError", "suggest"]
 
@@ -24,13 +22,3 @@ class DivergenceError(RuntimeError):
     def __init__(self, message: str, block: str, variable: str, time: float) -> None:
         super().__init__(message)
         self.block, self.variable, self.time = block, variable, time
-
-
-def suggest(name: str, known: Iterable[str]) -> str:
-    """'; did you mean ...?' for near misses of ``name`` in ``known`` (or the known list)."""
-    known = list(known)
-    lower = {k.lower(): k for k in known}  # case-insensitive: 'R' suggests 'r'
-    close = [lower[c] for c in difflib.get_close_matches(name.lower(), list(lower), n=3)]
-    if close:
-        return f"; did you mean {', '.join(map(repr, close))}?"
-    return f"; known: {', '.join(known) if known else 'none'}"

@@ -25,7 +25,6 @@ depends on, and the stability report judges the remaining states.
 
 from __future__ import annotations
 
-import difflib
 import os
 from typing import Any, Mapping, Sequence
 
@@ -35,6 +34,7 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import block_diag
 
+from cosim.near_miss import suggest
 from cosim.blocks.base import RunInfo
 from cosim.model import Model
 
@@ -391,9 +391,7 @@ def trajectory_frame(trajectory: Any) -> pd.DataFrame:
 
 
 def _unknown(what: str, name: str, known: Sequence[str]) -> LinearizationError:
-    close = difflib.get_close_matches(name, list(known), n=3)
-    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else f"; known: {', '.join(known) or 'none'}"
-    return LinearizationError(f"{what} {name!r} is not in the model{hint}")
+    return LinearizationError(f"{what} {name!r} is not in the model{suggest(name, known)}")
 
 
 def _operating_point(name: str, starts: Mapping[str, float], states: Sequence[str],

@@ -26,6 +26,8 @@ from typing import Literal, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from cosim.near_miss import suggest
+
 Causality = Literal["parameter", "input", "state", "output"]
 
 
@@ -166,19 +168,15 @@ class Model:
                 f"params={list(self.params)}, outputs={list(self.outputs)})")
 
 
-def _unknown(model: str, name: str, known: Mapping[str, object] | Sequence[str]) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(name, list(known), n=3)
-    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-    return f"model {model!r} has no variable {name!r}{hint}"
+def _unknown(model: str, name: str, known: Mapping[str, object] | Sequence[str], what: str = "variable") -> str:
+    return f"model {model!r} has no {what} {name!r}{suggest(name, known)}"
 
 
 def _vector(model: Model, names: Sequence[str], values: Mapping[str, float] | None, what: str) -> np.ndarray:
     vec = np.array([model.variables[n].start for n in names], dtype=float)
     for key, val in (values or {}).items():
         if key not in names:
-            raise ModelError(_unknown(model.name, key, names).replace("variable", what))
+            raise ModelError(_unknown(model.name, key, names, what))
         vec[list(names).index(key)] = float(val)
     return vec
 

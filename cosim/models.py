@@ -10,13 +10,13 @@ with :func:`register`; it is imported on first use.
 
 from __future__ import annotations
 
-import difflib
 import importlib
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Callable
 
 from cosim.model import Model
+from cosim.near_miss import suggest
 
 
 class UnknownModelError(KeyError):
@@ -63,9 +63,8 @@ def get(name: str) -> Model:
     """The model registered as ``name`` (built once, then shared: models are immutable)."""
     _load_library()
     if name not in _REGISTRY:
-        close = difflib.get_close_matches(name, list(_REGISTRY), n=3)
-        hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-        raise UnknownModelError(f"no registered model {name!r}{hint} (known: {', '.join(sorted(_REGISTRY))})")
+        raise UnknownModelError(f"no registered model {name!r}{suggest(name, sorted(_REGISTRY))} "
+                                "(`cosim models` lists them)")
     model = _REGISTRY[name].factory()
     if model.name != name:
         raise ValueError(f"factory registered as {name!r} built a model named {model.name!r}")

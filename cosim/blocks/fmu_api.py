@@ -11,6 +11,7 @@ status is checked here so an error names the block, the FMI function and the tim
 from __future__ import annotations
 
 import ctypes
+import itertools
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_uint, c_void_p
 from typing import Any, Callable
 
@@ -30,6 +31,36 @@ class FMUError(RuntimeError):
 
 
 LogSink = Callable[[str, str, int], None]  # (category, message, status)
+
+# fmpy's native logger proxy (it formats the FMU's variadic messages) keeps ONE global
+# pointer to the Python logger registered last, shared by every FMI 2 instance of the
+# process, fmpy's own included. So every instance registers the same module-level
+# callback, which lives as long as the process, and dispatches on the instance's
+# componentEnvironment; messages of instances not ours go to fmpy's default printer.
+_FMI2_SINKS: dict[int, Callable[[Any, Any, int], None]] = {}
+_FMI2_KEYS = itertools.count(1)
+
+
+def _fmi2_dispatch(env: int | None, name: bytes, status: int, category: bytes, message: bytes) -> None:
+    sink = _FMI2_SINKS.get(env or 0)
+    if sink is None:
+        from fmpy.fmi1 import printLogMessage
+
+        printLogMessage(env, name, status, category, message)
+    else:
+        sink(category, message, status)
+
+
+_FMI2_LOGGER: Any = None  # the ctypes callback object, created on first use (fmpy imported lazily)
+
+
+def _fmi2_logger() -> Any:
+    global _FMI2_LOGGER
+    if _FMI2_LOGGER is None:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
+        _FMI2_LOGGER = fmi2CallbackLoggerTYPE(_fmi2_dispatch)
+    return _FMI2_LOGGER
 
 
 class Instance:
@@ -66,7 +97,7 @@ class Fmi2(Instance):
     """FMI 2.0 instance: ``kind`` is ``"cs"`` or ``"me"``."""
 
     def __init__(self, archive: Any, block: str, kind: str, log: LogSink, logging_on: bool) -> None:
-        from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions
         from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
         from fmpy import calloc, free
         from fmpy.logging import addLoggerProxy
@@ -77,14 +108,17 @@ class Fmi2(Instance):
         fmu = cls(guid=md.guid, unzipDirectory=archive.unzip_dir, modelIdentifier=iface.modelIdentifier,
                   instanceName=block)
 
-        def logger(env, name, status, category, message):  # noqa: ANN001 - ctypes callback
+        def sink(category: bytes | None, message: bytes | None, status: int) -> None:
             text = (message or b"").decode("utf-8", "replace")
             if status > 1:
                 self.last_error = text
             log((category or b"").decode("utf-8", "replace"), text, status)
 
+        self._log_key = next(_FMI2_KEYS)
+        _FMI2_SINKS[self._log_key] = sink
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        self._callbacks.logger = _fmi2_logger()
+        self._callbacks.componentEnvironment = self._log_key
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self._callbacks))
@@ -200,6 +234,11 @@ class Fmi2(Instance):
             self.c, _array(c_uint, unknowns), len(unknowns), _array(c_uint, knowns), len(knowns),
             _array(c_double, seed), out))
         return np.array(out)
+
+    def free(self) -> None:
+        """Free the instance, then stop routing log messages to this block."""
+        super().free()
+        _FMI2_SINKS.pop(self._log_key, None)
 
 
 class Fmi3(Instance):

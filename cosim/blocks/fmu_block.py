@@ -14,7 +14,6 @@ model-exchange FMU is integrated by :mod:`cosim.blocks.fmu_me` with its events.
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import shutil
@@ -28,6 +27,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from cosim.near_miss import suggest
 from cosim.blocks.base import Block, LogMessage, Parameter, Port, PortType, RunInfo
 from cosim.blocks.fmu_api import FMUError, Instance, open_instance
 from cosim.blocks.fmu_me import MEIntegrator
@@ -88,12 +88,7 @@ def _load(path: Path, size: int, mtime: int) -> FMUArchive:
 
 
 def _near_miss(block: str, fmu: str, what: str, name: str, known: Sequence[str]) -> ValueError:
-    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
-    if close:
-        hint = f"; did you mean {', '.join(map(repr, close))}?"
-    else:
-        hint = f"; known: {', '.join(list(known)[:10]) or 'none'}" + (", ..." if len(known) > 10 else "")
-    return ValueError(f"FMU block {block!r} ({fmu}): no {what} {name!r}{hint}")
+    return ValueError(f"FMU block {block!r} ({fmu}): no {what} {name!r}{suggest(name, known)}")
 
 
 def _group(variable: Any) -> str:

@@ -8,13 +8,13 @@
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from cosim.near_miss import suggest
 from cosim.export.description import Experiment, ExportError, identifier
 from cosim.export.field import field_model
 from cosim.export.loop import Samples, loop_model
@@ -59,8 +59,7 @@ def resolve(name: str, variant: str = "base") -> Target:
         if variant != "base":
             raise ExportError(f"{name}: --variant applies to study files only")
         return Target(field_file_model(path), Experiment(), "field", name)
-    close = difflib.get_close_matches(name, cosim.models.names(), n=3)
-    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    hint = suggest(name, cosim.models.names())
     raise ExportError(f"{name!r} is neither a registered model (cosim models lists them) nor a .yaml field or "
                       f"study file{hint}")
 
