@@ -18,7 +18,6 @@ from typing import Callable
 
 import casadi as ca
 import numpy as np
-import yaml
 from pydantic import TypeAdapter, ValidationError
 from scipy import ndimage
 from scipy.interpolate import NdBSpline
@@ -230,33 +229,71 @@ def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -
     return formula_field(spec, source)
 
 
-def parse_field_spec(data: dict, source: str = "field"):
-    """Validate a field mapping (the ``field:`` section of a study, or a field file)."""
+def data_path(loc: tuple, data: object) -> tuple:
+    """pydantic's error location without its tagged-union tags: the keys and indices present in ``data``."""
+    path: list = []
+    node = data
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            path.append(part)
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            path.append(part)
+            node = node[part]
+    return tuple(path)
+
+
+def format_path(path: tuple) -> str:
+    """``("workspace", "obstacles", 0, "radius")`` -> ``workspace.obstacles[0].radius``."""
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def parse_field_spec(data: dict, source: str = "field", marks: dict | None = None):
+    """Validate a field mapping (the ``field:`` section of a study, or a field file).
+
+    ``marks``: key path -> (line, column) of the YAML the data came from
+    (:func:`cosim.study.loader.load_yaml`); errors then name the line.
+    """
     if not isinstance(data, dict):
         raise FieldError(f"{source}: expected a mapping for the field, got {type(data).__name__}")
+    prefix: tuple = ()
     if "field" in data and "type" not in data and "workspace" not in data:
-        data = data["field"]
+        data, prefix = data["field"], ("field",)
         if not isinstance(data, dict):
-            raise FieldError(f"{source}: 'field' must be a mapping")
+            raise FieldError(f"{source}: 'field' must be a mapping", prefix)
     if "type" not in data and "workspace" in data:
         data = {**data, "type": "grid"}
     try:
         return TypeAdapter(FieldSpec).validate_python(data)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        loc = ".".join(str(p) for p in first["loc"])
-        raise FieldError(f"{source}: key '{loc}': {first['msg']} (got {first.get('input')!r})") from None
+        first = exc.errors(include_url=False)[0]
+        path = data_path(tuple(first["loc"]), data)
+        full = prefix + path
+        line = None
+        if marks:
+            for n in range(len(full), -1, -1):  # the longest prefix with a mark
+                if full[:n] in marks:
+                    line = marks[full[:n]][0]
+                    break
+        where = f"{source}:{line}" if line else source
+        raise FieldError(f"{where}: key '{format_path(full)}': {first['msg']} (got {first.get('input')!r})",
+                         full, line) from None
 
 
 def load_field(spec: dict | str | pathlib.Path, base: pathlib.Path | None = None) -> Field:
     """Load, validate, solve and wrap a field: a YAML path or the dict of a study's ``field:`` section."""
     if isinstance(spec, (str, pathlib.Path)):
+        from cosim.study.loader import StudyError, load_yaml  # line marks of every key (read-only reuse)
+
         path = pathlib.Path(spec)
         if not path.exists():
             raise FieldError(f"field file {path} does not exist")
         try:
-            data = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise FieldError(f"{path}: not valid YAML: {exc}") from None
-        return build_field(parse_field_spec(data, str(path)), base=path.parent, source=str(path))
+            data, marks = load_yaml(path.read_text(), str(path))
+        except StudyError as exc:
+            raise FieldError(str(exc).replace("invalid YAML", "not valid YAML", 1), exc.path, exc.line) from None
+        return build_field(parse_field_spec(data, str(path), marks), base=path.parent, source=str(path))
     return build_field(parse_field_spec(spec), base=base)

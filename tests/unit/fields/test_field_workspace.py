@@ -105,3 +105,29 @@ def test_missing_map_file_is_named(tmp_path):
                          map={"file": "nothere.png", "extent": [0, 10, 0, 10]})
     with pytest.raises(FieldError, match="nothere.png does not exist"):
         Workspace(spec, base=tmp_path)
+
+
+def test_schema_errors_name_the_key_without_union_tags_and_the_line(tmp_path):
+    f = tmp_path / "f.yaml"
+    f.write_text("name: x\nworkspace:\n  extent: [0, 10, 0, 10]\n  resolution: 0.5\n  target: [5, 5]\n"
+                 "  obstacles:\n    - {type: rectangle, min: [1, 1], max: [2, 2]}\n"
+                 "    - type: circle\n      center: [3, 3]\n      radius: -1\n")
+    with pytest.raises(FieldError) as info:
+        load_field(f)
+    err = info.value
+    assert str(err).startswith(f"{f}:10: key 'workspace.obstacles[1].radius': Input should be greater than 0")
+    assert err.path == ("workspace", "obstacles", 1, "radius") and err.line == 10
+    assert "grid." not in str(err) and "circle.radius" not in str(err)
+    f.write_text("type: formula\nV: x\nV: y\n")
+    with pytest.raises(FieldError, match=r"f.yaml:3: V: duplicate key"):
+        load_field(f)
+    f.write_text("type: formula\nV: x\nparameters: {k: one}\n")
+    with pytest.raises(FieldError, match=r"f.yaml:3: key 'parameters.k': "):
+        load_field(f)
+    # the field: section of a study file, and a dict without marks (no line)
+    f.write_text("field:\n  type: point\n  target: [0, 0]\n  gain: -1\n")
+    with pytest.raises(FieldError, match=r"f.yaml:4: key 'field.gain': "):
+        load_field(f)
+    with pytest.raises(FieldError, match=r"^field: key 'workspace.obstacles\[0\].radius': "):
+        load_field({"workspace": {"extent": [0, 10, 0, 10], "resolution": 0.5, "target": [5, 5],
+                                  "obstacles": [{"type": "circle", "center": [3, 3], "radius": 0}]}})
