@@ -31,7 +31,20 @@ from .workspace import Workspace
 
 
 class Field:
-    """A guidance field: ``function`` (x, y) -> (V, gx, gy) plus its workspace and solution, if any."""
+    """A guidance field: ``function`` (x, y) -> (V, gx, gy) plus its workspace and solution, if any.
+
+    Grid fields: ``function``'s V does **not** pass through the solved cell values.  It is
+    built from a cubic B-spline quasi-interpolant (:class:`GridSpline`) of log(1 - V)
+    (Dirichlet-type) or of V, so at a cell centre it is the (1, 4, 1)/6 x (1, 4, 1)/6
+    weighted average of the 3x3 neighbouring cell values (of log U for Dirichlet: V = 1 -
+    exp(average of log U)), O(h^2) off in smooth regions but O(1) off next to the target,
+    where the discrete field has a one-cell point sink.  So V(X_T) is not 0: on
+    ``studies/fields/cluttered_7_10.yaml`` it is 0.26 (0.19 even at the target cell's centre,
+    where the solved value is exactly 0), and 0.49 on the maze.  The direction of the
+    guidance is what the spline is for (C2, monotone between cells, no ringing at walls);
+    for the solved values themselves use ``solution.V`` (cell centres) and
+    ``solution.log_u``; for "has the robot arrived" use the distance to ``target``.
+    """
 
     def __init__(self, name: str, function: ca.Function, guidance: GuidanceSpec,
                  target: np.ndarray | None = None, workspace: Workspace | None = None,

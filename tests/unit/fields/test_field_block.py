@@ -146,3 +146,16 @@ def test_cosim_field_reports_bad_formulas_without_a_traceback(tmp_path, capsys, 
         return
     assert code == 2 and err.startswith(f"error: {path}: ") and "Traceback" not in err
     assert re.search(pattern, err), err
+
+
+def test_grid_V_is_the_documented_quasi_interpolant_not_the_cell_values(studies):
+    """Field docstring: at a cell centre V = 1 - exp((1,4,1)/6 x (1,4,1)/6 average of log U), so V(X_T) != 0."""
+    field = load_field(studies / "cluttered_7_10.yaml")
+    sol, ws = field.solution, field.workspace
+    i, j = ws.cell_of(ws.target)
+    assert sol.V[i, j] == 0.0
+    w = np.outer([1, 4, 1], [1, 4, 1]) / 36.0
+    want = 1 - np.exp((w * sol.log_u[i - 1:i + 2, j - 1:j + 2]).sum())  # the target's neighbours are free
+    V_centre = field.evaluate(np.array([[ws.x[j], ws.y[i]]]))[0][0]
+    assert V_centre == pytest.approx(want, rel=1e-12) and 0.1 < V_centre < 0.3
+    assert 0.2 < field.evaluate(field.target[None])[0][0] < 0.35
