@@ -1,4 +1,4 @@
-"""Seeded maze occupancy images (the example map and the flat-field tests)."""
+"""Seeded maze occupancy images: the generator of studies/fields/maze.png (a test regenerates it)."""
 
 from __future__ import annotations
 

@@ -125,3 +125,17 @@ def test_plain_hpf_ignores_the_figure5_constraint(studies):
     field = load_field({**data, "solver": {"method": "dirichlet"}})
     path = gradient_path(field)
     assert path[:, 1].min() > 6.5  # without eq 4-5 the path goes straight back, against Lambda
+
+
+def test_maze_map_is_regenerated_by_maze_occupancy(studies):
+    """studies/fields/maze.png is maze_occupancy(12, 3, 1, seed=3) (as maze.yaml says), black = wall."""
+    import matplotlib.image as mpimg
+
+    from cosim.fields.mazes import maze_occupancy
+
+    occ = maze_occupancy(12, 3, 1, seed=3)
+    img = mpimg.imread(studies / "maze.png")
+    gray = img if img.ndim == 2 else img[..., :3].mean(axis=2)
+    assert occ.shape == gray.shape == (49, 49)
+    np.testing.assert_array_equal(gray < 0.5, occ == 1.0)
+    assert not np.array_equal(maze_occupancy(12, 3, 1, seed=4), occ)  # the seed matters
