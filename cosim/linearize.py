@@ -216,6 +216,14 @@ class _Part:
         else:
             md = blk.archive.model_description
             self.states = [d.variable.derivative.name for d in md.derivatives]
+            if not self.states and blk.fmi_kind == "cs":
+                hidden = [n for n, v in blk.variables.items() if v.causality in ("local", "output")
+                          and v.variability == "continuous" and v.initial in ("exact", "approx")]
+                if hidden:
+                    raise LinearizationError(
+                        f"FMU block {name!r} ({blk.fmu_name}): a co-simulation FMU exposes no state derivatives "
+                        f"(its continuous variables {hidden} have start values: states it does not expose); "
+                        f"use its model-exchange FMU (cosim export {md.modelName} --fmi 3 --kind me)")
             self.derivatives = [d.variable.name for d in md.derivatives]
             start = {k: v for k, v in blk.values.items() if blk.variables[k].causality != "parameter"}
             self.x0 = np.array([float(start.get(n, blk.variables[n].start or 0.0)) for n in self.states])

@@ -105,10 +105,16 @@ def stability_report(lin: Linearization, states: Sequence[str] | str | None = No
     subset's eigenvalues would not be eigenvalues of A).
     """
     names = list(lin.state_labels)
+    if not names:
+        raise LinearizationError(f"{lin.name!r}: the linearization has no states, so there are no eigenvalues "
+                                 "to judge (methods: " + ", ".join(f"{b}: {m}" for b, m in lin.methods.items()) + ")")
     if states == "auto":
         free = decoupled_states(lin)
         states = [n for n in names if n not in free] or None
     judged = list(names if states is None else states)
+    if not judged:
+        raise LinearizationError(f"{lin.name!r}: no states to judge (states: {', '.join(names)}); "
+                                 "a report on an empty set would be vacuously Hurwitz")
     for n in judged:
         if n not in names:
             raise LinearizationError(f"state {n!r} is not a state of {lin.name!r} (states: {', '.join(names)})")

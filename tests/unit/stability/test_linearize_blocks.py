@@ -95,3 +95,24 @@ def test_stateful_fmu_without_derivatives_is_refused(tmp_path):
         linearize(loop)
     with pytest.raises(LinearizationError, match="are not native.*assemble='blocks'"):
         linearize(loop, assemble="flat")
+
+
+def test_cosimulation_fmu_hiding_its_states_is_refused_by_name(fmu_dir):
+    from cosim.export.fmi2_cs import export_fmi2_cs
+    from cosim.stability import stability_report
+
+    path = export_fmi2_cs(cosim.models.get("ddr_kinematic"), fmu_dir / "ddr_kinematic_cs.fmu")
+    loop = System("loop", [FMUBlock("robot", path), ModelBlock("ctrl", "sync_kinematic_ddr"),
+                           FieldBlock("field", centerline())],
+                  [("robot.x", "field.x"), ("robot.y", "field.y"), ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"),
+                   ("robot.theta", "ctrl.theta"), ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
+                   ("ctrl.omega_R", "robot.omega_R"), ("ctrl.omega_L", "robot.omega_L")])
+    with pytest.raises(LinearizationError, match=r"FMU block 'robot' \(ddr_kinematic_cs.fmu\): a co-simulation FMU "
+                       r"exposes no state derivatives.*'x', 'y', 'theta'.*cosim export ddr_kinematic --fmi 3 --kind me"):
+        linearize(loop)
+    stateless = linearize(System("field", [FieldBlock("field", centerline())], [], inputs=["field.x", "field.y"]))
+    assert stateless.nstates == 0
+    with pytest.raises(LinearizationError, match="no states, so there are no eigenvalues"):
+        stability_report(stateless)
+    with pytest.raises(LinearizationError, match="no states to judge"):
+        stability_report(linearize(paper_loop(2.0, 1.0), at=AT), states=[])

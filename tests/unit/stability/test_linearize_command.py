@@ -48,3 +48,19 @@ def test_library_call_on_a_study_file_with_report():
     lin = linearize(STUDY, at={"robot.y": 0, "robot.theta": 0, "robot.v": 1 / 3})
     rep = lin.report(states=["robot.y", "robot.theta", "robot.v", "robot.omega"])
     assert rep.hurwitz and abs(rep.max_real_part + 0.396300) < 1e-5
+
+
+def test_study_with_a_cosimulation_fmu_plant_is_a_clear_error(capsys, tmp_path):
+    from pathlib import Path
+
+    import cosim.models
+    from cosim.export.fmi2_cs import export_fmi2_cs
+
+    fmu = export_fmi2_cs(cosim.models.get("fsr_kinematic"), tmp_path / "fsr_kinematic.fmu")
+    text = Path("studies/examples/fsr_fmu_plant.yaml").read_text()
+    study = tmp_path / "fsr_fmu_plant.yaml"
+    study.write_text(text.replace("../../fmus/fmi2_cs/fsr_kinematic.fmu", str(fmu)))
+    assert main(["linearize", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert "FMU block 'robot' (fsr_kinematic.fmu): a co-simulation FMU exposes no state derivatives" in err
+    assert "cosim export fsr_kinematic --fmi 3 --kind me" in err and "Traceback" not in err
