@@ -26,7 +26,7 @@ depends on, and the stability report judges the remaining states.
 from __future__ import annotations
 
 import os
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence, TypeVar
 
 import casadi as ca
 import control
@@ -37,6 +37,8 @@ from scipy.linalg import block_diag
 from cosim.near_miss import suggest
 from cosim.blocks.base import RunInfo
 from cosim.model import Model
+
+T = TypeVar("T")
 
 
 class LinearizationError(ValueError):
@@ -77,6 +79,15 @@ class Linearization(control.StateSpace):
     def is_equilibrium(self) -> bool:
         """Whether the operating point is an equilibrium (xdot = 0 within 1e-9)."""
         return bool(np.all(np.abs(self.xdot) <= 1e-9))
+
+
+def symbolic(build: Callable[[Any], T]) -> T:
+    """``build(ca.SX)``, or ``build(ca.MX)`` when the expressions need MX (a grid field's B-spline
+    interpolant cannot be called on SX symbols)."""
+    try:
+        return build(ca.SX)
+    except RuntimeError:
+        return build(ca.MX)
 
 
 def _labels(names: Sequence[str], what: str) -> list[str]:
@@ -278,11 +289,15 @@ class _Part:
         uv = np.array([u[n] for n in self.inputs], dtype=float)
         if self.block.is_native:
             s = self.sym
-            t, x, uu = ca.SX.sym("t"), ca.SX.sym("x", nx), ca.SX.sym("u", nu)
-            f = s.f(t, x, uu, self.p, ca.SX(0, 1), s.d0)
-            h = s.h(t, x, uu, self.p, ca.SX(0, 1), s.d0)
-            J = ca.Function("J", [t, x, uu], [ca.jacobian(f, x), ca.jacobian(f, uu), ca.jacobian(h, x),
-                                              ca.jacobian(h, uu)])
+
+            def build(sym: Any) -> ca.Function:
+                t, x, uu = sym.sym("t"), sym.sym("x", nx), sym.sym("u", nu)
+                f = s.f(t, x, uu, self.p, sym(0, 1), s.d0)
+                h = s.h(t, x, uu, self.p, sym(0, 1), s.d0)
+                return ca.Function("J", [t, x, uu], [ca.jacobian(f, x), ca.jacobian(f, uu), ca.jacobian(h, x),
+                                                     ca.jacobian(h, uu)])
+
+            J = symbolic(build)
             return tuple(np.array(ca.DM(m)).reshape(m.shape) for m in J(self.t, self.x, uv))
         if self.method == "fmu directional derivatives":
             of, wrt = self.derivatives + self.outputs, self.states + self.inputs
@@ -440,19 +455,31 @@ def _linearize_model(model: Model, point: Mapping[str, float], inputs: Sequence[
         p0 = model.param_vector(params)
     except ValueError as err:
         raise LinearizationError(str(err)) from None
-    x = ca.SX.sym("x", len(model.states))
-    u = ca.SX.sym("u", len(model.inputs))
-    p = ca.SX.sym("p", len(model.params))
-    xdot = model.f(x, u, p)
-    y_all = model.h(x, u, p)
-    y = ca.vertcat(*[y_all[model.outputs.index(n)] if n in model.outputs else x[model.states.index(n)]
-                     for n in outs]) if outs else ca.SX(0, 1)
-    u_sel = ca.vertcat(*[u[model.inputs.index(n)] for n in ins]) if ins else ca.SX(0, 1)
-    jac = ca.Function("lin", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u_sel), ca.jacobian(y, x),
+
+    def build(sym: Any) -> ca.Function:
+        x = sym.sym("x", len(model.states))
+        u = sym.sym("u", len(model.inputs))
+        p = sym.sym("p", len(model.params))
+        xdot = model.f(x, u, p)
+        y_all = model.h(x, u, p)
+        y = ca.vertcat(*[y_all[model.outputs.index(n)] if n in model.outputs else x[model.states.index(n)]
+                         for n in outs]) if outs else sym(0, 1)
+        if sym is ca.MX:  # analysis inputs as MX symbols of their own (MX cannot differentiate by a slice)
+            u_sel = [sym.sym(n) for n in ins]
+            subs = ca.vertcat(*[u_sel[ins.index(n)] if n in ins else u[k] for k, n in enumerate(model.inputs)])
+            (xdot, y) = ca.substitute([xdot, y], [u], [subs]) if len(model.inputs) else (xdot, y)
+            args = [x, u, p, *u_sel]
+            u_sel = ca.vertcat(*u_sel) if ins else sym(0, 1)
+        else:
+            u_sel = ca.vertcat(*[u[model.inputs.index(n)] for n in ins]) if ins else sym(0, 1)
+            args = [x, u, p]
+        return ca.Function("lin", args, [ca.jacobian(xdot, x), ca.jacobian(xdot, u_sel), ca.jacobian(y, x),
                                          ca.jacobian(y, u_sel), xdot])
+    jac = symbolic(build)
     x0 = [point[n] for n in model.states]
     u0 = [point[n] for n in model.inputs]
-    A, B, C, D, f0 = (np.array(ca.DM(m)).reshape(m.shape) for m in jac(x0, u0, p0))
+    extra = [point[n] for n in ins] if jac.n_in() > 3 else []
+    A, B, C, D, f0 = (np.array(ca.DM(m)).reshape(m.shape) for m in jac(x0, u0, p0, *extra))
     bad = [n for n, row in zip(model.states, np.hstack([A, B])) if not np.all(np.isfinite(row))]
     if bad:
         raise LinearizationError(f"{model.name!r}: the Jacobian is not finite in the rows of state(s) {bad} at "

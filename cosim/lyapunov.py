@@ -23,7 +23,7 @@ from typing import Any, Callable, Mapping
 import casadi as ca
 import numpy as np
 
-from cosim.linearize import LinearizationError, trajectory_frame
+from cosim.linearize import LinearizationError, symbolic, trajectory_frame
 from cosim.model import Model
 from models.stages import heading_error
 
@@ -96,10 +96,7 @@ def custom(target: Any, xi_of: Callable[[dict[str, ca.SX]], ca.SX], name: str = 
 def _build(name: str, target: Any, field: Any, roles: Mapping[str, Role], xi_of) -> Lyapunov:
     model = as_model(target)
     fun = field_function(field)
-    try:  # SX when the field allows it; grid fields (interpolants) need MX
-        return _build_with(ca.SX, name, model, fun, roles, xi_of)
-    except RuntimeError:
-        return _build_with(ca.MX, name, model, fun, roles, xi_of)
+    return symbolic(lambda sym: _build_with(sym, name, model, fun, roles, xi_of))  # grid fields need MX
 
 
 def _build_with(sym: Any, name: str, model: Model, fun: ca.Function, roles: Mapping[str, Role], xi_of) -> Lyapunov:

@@ -116,3 +116,37 @@ def test_cosimulation_fmu_hiding_its_states_is_refused_by_name(fmu_dir):
         stability_report(stateless)
     with pytest.raises(LinearizationError, match="no states to judge"):
         stability_report(linearize(paper_loop(2.0, 1.0), at=AT), states=[])
+
+
+def _grid_centerline() -> "ca.Function":
+    """V = -x + y^2/2 sampled on a grid: a B-spline interpolant, callable on MX only (like a grid field)."""
+    import casadi as ca
+
+    xs = np.linspace(-3.0, 3.0, 13)
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    spline = ca.interpolant("V", "bspline", [xs, xs], (-X + Y**2 / 2).ravel(order="F"))
+    a, b = ca.MX.sym("x"), ca.MX.sym("y")
+    v = spline(ca.vertcat(a, b))
+    g = -ca.gradient(v, ca.vertcat(a, b))
+    return ca.Function("grid", [a, b], [v, g[0], g[1]])
+
+
+def test_grid_field_loop_linearizes_through_mx():
+    import casadi as ca
+
+    with pytest.raises(RuntimeError):
+        _grid_centerline()(ca.SX.sym("x"), ca.SX.sym("y"))  # the case: SX symbols are refused
+
+    def loop(field):
+        return System("loop", [ModelBlock("robot", "ddr_kinematic"), ModelBlock("ctrl", "sync_kinematic_ddr"),
+                               FieldBlock("field", field)],
+                      [("robot.x", "field.x"), ("robot.y", "field.y"), ("robot.x", "ctrl.x"), ("robot.y", "ctrl.y"),
+                       ("robot.theta", "ctrl.theta"), ("field.gx", "ctrl.gx"), ("field.gy", "ctrl.gy"),
+                       ("ctrl.omega_R", "robot.omega_R"), ("ctrl.omega_L", "robot.omega_L")])
+
+    at = {"robot.y": 0.1, "robot.theta": 0.2}
+    ref = linearize(loop(centerline()), at=at, inputs=["ctrl.gy"], outputs=["ctrl.omega_R", "robot.y"])
+    for assemble in ("flat", "blocks"):
+        grid = linearize(loop(_grid_centerline()), at=at, inputs=["ctrl.gy"], outputs=["ctrl.omega_R", "robot.y"],
+                         assemble=assemble)
+        _compare(ref, grid, 1e-9)
