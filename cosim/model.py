@@ -19,7 +19,7 @@ the metadata (``model.variables``), and ``model.dae``, an equivalent
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Literal, Mapping, Sequence
 
@@ -46,6 +46,7 @@ class Variable:
     description: str = ""
     min: float | None = None
     max: float | None = None
+    choices: tuple[tuple[str, float], ...] = ()  # named values a parameter may be given by, e.g. ("omni", 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,13 +173,26 @@ def _unknown(model: str, name: str, known: Mapping[str, object] | Sequence[str],
     return f"model {model!r} has no {what} {name!r}{suggest(name, known)}"
 
 
-def _vector(model: Model, names: Sequence[str], values: Mapping[str, float] | None, what: str) -> np.ndarray:
+def _vector(model: Model, names: Sequence[str], values: Mapping[str, float | str] | None, what: str) -> np.ndarray:
     vec = np.array([model.variables[n].start for n in names], dtype=float)
     for key, val in (values or {}).items():
         if key not in names:
             raise ModelError(_unknown(model.name, key, names, what))
-        vec[list(names).index(key)] = float(val)
+        vec[list(names).index(key)] = _value(model, model.variables[key], val)
     return vec
+
+
+def _value(model: Model, var: Variable, val: float | str) -> float:
+    """A number, or one of the variable's named choices."""
+    if isinstance(val, str):
+        choices = dict(var.choices)
+        if val not in choices:
+            hint = suggest(val, choices) if choices else "; it takes a number"
+            raise ModelError(f"model {model.name!r}: {var.name} = {val!r} is not a choice{hint}")
+        return choices[val]
+    if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
+        raise ModelError(f"model {model.name!r}: {var.name} expects a number, got {val!r}")
+    return float(val)
 
 
 class ModelBuilder:
@@ -205,8 +219,12 @@ class ModelBuilder:
         return self._sym[name]
 
     def parameter(self, name: str, start: float, unit: str = "", description: str = "",
-                  min: float | None = None, max: float | None = None) -> ca.SX:
-        return self._declare(name, "parameter", start, unit, description, min, max)
+                  min: float | None = None, max: float | None = None,
+                  choices: Mapping[str, float] | None = None) -> ca.SX:
+        sym = self._declare(name, "parameter", start, unit, description, min, max)
+        if choices:
+            self._vars[name] = replace(self._vars[name], choices=tuple(choices.items()))
+        return sym
 
     def input(self, name: str, start: float = 0.0, unit: str = "", description: str = "",
               min: float | None = None, max: float | None = None) -> ca.SX:

@@ -79,8 +79,9 @@ def sync_dynamic_ddr() -> Model:
     K1, K2 = _gains(b)
     KD1 = b.parameter("KD1", 2.0, "1/s", "tangential damping gain", min=0.0)
     KD2 = b.parameter("KD2", 2.0, "1/s", "angular damping gain", min=0.0)
-    eta_mode = b.parameter("eta_mode", 0.0, "", "eq 21 damping: 0 omni (eta1 = 1), 1 directional "
-                           "(eta1 = 1 - cos delta theta)", min=0.0, max=1.0)
+    eta_mode = b.parameter("eta_mode", 0.0, "", "eq 21 damping: 'omni' (0, eta1 = 1) or 'directional' "
+                           "(1, eta1 = 1 - cos delta theta)", min=0.0, max=1.0,
+                           choices={"omni": 0.0, "directional": 1.0})
     M = b.parameter("M", 1.0, "kg", "mass assumed by the controller", min=0.0)
     I = b.parameter("I", 0.125, "kg.m2", "inertia assumed by the controller", min=0.0)
     r = b.parameter("r", 1.0, "m", "wheel radius assumed by the controller", min=0.0)

@@ -140,3 +140,16 @@ def test_ddr_dynamic_Q_inverse_roundtrip():
         T = stages.ddr_dynamic_actuation_inverse(a[0], a[1], M, I, r, W)
         back = stages.ddr_dynamic_actuation(T[0], T[1], M, I, r, W)
         np.testing.assert_allclose([float(b) for b in back], a, rtol=1e-12, atol=1e-12)
+
+
+def test_eta_choice_by_name():
+    m = cosim.models.get("sync_dynamic_ddr")
+    i = m.params.index("eta_mode")
+    assert m.param_vector({"eta_mode": "directional"})[i] == 1.0
+    assert m.param_vector({"eta_mode": "omni"})[i] == 0.0
+    with pytest.raises(ValueError, match="did you mean 'directional'"):
+        m.param_vector({"eta_mode": "directonal"})
+    with pytest.raises(ValueError, match="it takes a number"):
+        m.param_vector({"K1": "fast"})
+    with pytest.raises(ValueError, match="expects a number"):
+        m.param_vector({"K1": [1.0]})
