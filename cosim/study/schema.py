@@ -478,7 +478,7 @@ def _first_error(exc: ValidationError, data: Any, marks: Marks, source: str) -> 
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if err["type"] not in ("unknown_key", "missing", "union_tag_invalid", "union_tag_not_found") and "input" in err \
-            and not isinstance(err["input"], (dict, list)):
+            and not isinstance(err["input"], (dict, list)) and repr(err["input"]) not in msg:
         msg += f" (got {err['input']!r})"
     return StudyError(source, line_of(marks, path), path, msg)
 

@@ -247,3 +247,11 @@ def test_lyapunov_expression_uses_the_variants_parameters(study_text):
     bad = text.replace("controller.K1 * guidance.V", "controller.K9 * guidance.V")
     err = _error(bad, build=True)
     assert err.path == ("checks", 1, "measure", "function") and "unknown variable 'controller.K9'" in str(err)
+
+
+@pytest.mark.parametrize("expr", ["atan2(robot.y)", "hypot(robot.x, robot.y, robot.x)", "sin()"])
+def test_wrong_argument_count_is_a_study_error_with_the_line(study_text, expr):
+    text = study_text.replace("signal: robot.y, after: 1.5", f"signal: \"{expr}\", after: 1.5")
+    err = _error(text)
+    assert err.line == _line(text, expr) and err.path == ("checks", 0, "measure", "signal")
+    assert "takes" in str(err) and str(err).count(repr(expr)) == 1  # quoted once, not again as "(got ...)"
