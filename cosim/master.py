@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from cosim.blocks.fmu_api import FMUError
 from cosim.blocks.fmu_loop import fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.base import LogMessage, PortType, RunInfo
 from cosim.errors import RollbackError
@@ -71,7 +72,7 @@ class _Recorder:
         value = real[k, j]
         lo, hi = self.lower[self.real][j], self.upper[self.real][j]
         why = "is not finite" if not np.isfinite(value) else f"left its declared bounds [{lo:g}, {hi:g}]"
-        return k, f"block {block!r}, variable {var!r} = {value!r} {why} at t={times[k]:.10g}"
+        return k, f"block {block!r}, variable {var!r} = {float(value):g} {why} at t={float(times[k]):.10g}"
 
     def frame(self, times, rows) -> pd.DataFrame:
         data = {"time": np.asarray(times, dtype=float)}
@@ -96,6 +97,28 @@ def _external(system: System) -> dict[str, Any]:
     return ext
 
 
+def _begin(system: System, settings: "Settings") -> tuple[list[LogMessage], dict[str, Any], SystemState, _Recorder]:
+    """The set-up of a block-by-block run: messages, external inputs, every block initialized with
+    consistent outputs at t0, and the recorder. The caller must ``system.terminate`` the state;
+    a failure here frees what was opened."""
+    messages: list[LogMessage] = []
+    info = _run_info(settings, messages)
+    ext = _external(system)
+    state = system.start(info)
+    try:
+        state = SystemState(state.states, system.evaluate(info.t0, state.states, ext, {}))
+        rec = _Recorder(system, state, settings.check_bounds)
+    except BaseException:
+        system.terminate(state)
+        raise
+    return messages, ext, state, rec
+
+
+def _failed(err: FMUError) -> str:
+    """The ``stopped`` text of an FMI call that failed in a step: block, function and time."""
+    return f"{err} (the run stopped; rows before t={err.time:.10g} are kept)"
+
+
 def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None) -> Result:
     if stopped:
         messages.append(LogMessage(float(times[-1]) if len(times) else math.nan, stopped.split("'")[1],
@@ -110,32 +133,33 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     if settings.compiled and settings.algorithm == "jacobi":
         if fmu_loop_unsupported(system) is None:  # native blocks + FMI 2 CS FMUs: the loop in C
             return run_fmu_loop(system, settings)
-    messages: list[LogMessage] = []
-    info = _run_info(settings, messages)
-    ext = _external(system)
-    state = system.start(info)
-    state = SystemState(state.states, system.evaluate(info.t0, state.states, ext, {}))
-    rec = _Recorder(system, state, settings.check_bounds)
+    messages, ext, state, rec = _begin(system, settings)
     n, h, t0 = settings.steps, settings.step, settings.start_time
-    times, rows = [t0], [rec.values(state)]
-    stopped = None
-    with tqdm(total=n, disable=not settings.progress, unit="step", desc=system.name) as bar:
-        for k in range(n):
-            found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
-            if found:
-                stopped = found[1]
-                times.pop(), rows.pop()
-                break
-            state = system.step(t0 + k * h, h, state, ext, settings.algorithm)
-            times.append(t0 + (k + 1) * h)
-            rows.append(rec.values(state))
-            bar.update(1)
-        else:
-            found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
-            if found:
-                stopped = found[1]
-                times.pop(), rows.pop()
-    system.terminate(state)
+    try:
+        times, rows = [t0], [rec.values(state)]
+        stopped = None
+        with tqdm(total=n, disable=not settings.progress, unit="step", desc=system.name) as bar:
+            for k in range(n):
+                found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
+                if found:
+                    stopped = found[1]
+                    times.pop(), rows.pop()
+                    break
+                try:
+                    state = system.step(t0 + k * h, h, state, ext, settings.algorithm)
+                except FMUError as err:
+                    stopped = _failed(err)
+                    break
+                times.append(t0 + (k + 1) * h)
+                rows.append(rec.values(state))
+                bar.update(1)
+            else:
+                found = rec.problem(np.array(times[-1:]), np.array(rows[-1:], dtype=object))
+                if found:
+                    stopped = found[1]
+                    times.pop(), rows.pop()
+    finally:
+        system.terminate(state)
     return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped)
 
 
@@ -151,7 +175,10 @@ def _run_steps(system: System, settings: "Settings", kind: str, option: int | st
     ext = _external(system)
     sym = step_function.sym
     state = system.start(info)
-    rec = _Recorder(system, SystemState(state.states, {}), settings.check_bounds)
+    try:
+        rec = _Recorder(system, SystemState(state.states, {}), settings.check_bounds)
+    finally:  # native blocks only: the compiled step function carries the run, not the blocks
+        system.terminate(state)
     n, t0 = settings.steps, settings.start_time
     u = np.array([float(ext[k]) for k in system.inputs])
     w = sym.samples(t0, settings.step, n + 2)
@@ -199,12 +226,15 @@ def run_variable(system: System, settings: "Settings") -> Result:
     if blockers:
         raise RollbackError(f"algorithm 'variable' needs every block to save and restore its state; "
                             f"block(s) {', '.join(map(repr, blockers))} cannot (FMI canGetAndSetFMUstate is false)")
-    messages: list[LogMessage] = []
-    info = _run_info(settings, messages)
-    ext = _external(system)
-    state = system.start(info)
-    state = SystemState(state.states, system.evaluate(info.t0, state.states, ext, {}))
-    rec = _Recorder(system, state, settings.check_bounds)
+    messages, ext, state, rec = _begin(system, settings)
+    try:
+        return _variable_loop(system, settings, messages, ext, state, rec)
+    finally:
+        system.terminate(state)  # every block's run object is the one start() made
+
+
+def _variable_loop(system: System, settings: "Settings", messages: list[LogMessage], ext: dict[str, Any],
+                   state: SystemState, rec: _Recorder) -> Result:
     t, stop, h = settings.start_time, settings.stop_time, settings.step
     h_min, h_max = settings.min_step, settings.max_step or (stop - t)
     times, rows = [t], [rec.values(state)]
@@ -213,10 +243,14 @@ def run_variable(system: System, settings: "Settings") -> Result:
         while t < stop - 1e-12 * max(1.0, abs(stop)):
             h = min(h, stop - t)
             snapshot = system.get_state(state)
-            full = system.step(t, h, state, ext, "jacobi")
-            state = system.set_state(full, snapshot)
-            half = system.step(t, h / 2, state, ext, "jacobi")
-            two = system.step(t + h / 2, h / 2, half, ext, "jacobi")
+            try:
+                full = system.step(t, h, state, ext, "jacobi")
+                state = system.set_state(full, snapshot)
+                half = system.step(t, h / 2, state, ext, "jacobi")
+                two = system.step(t + h / 2, h / 2, half, ext, "jacobi")
+            except FMUError as err:
+                stopped = _failed(err)
+                break
             a = np.array(rec.values(full), dtype=object)[rec.real].astype(float)
             b = np.array(rec.values(two), dtype=object)[rec.real].astype(float)
             if not np.all(np.isfinite(b)):
@@ -242,5 +276,4 @@ def run_variable(system: System, settings: "Settings") -> Result:
                 rejected += 1
                 state = system.set_state(two, snapshot)
                 h = max(h * max(0.2, 0.9 / math.sqrt(err)) if np.isfinite(err) else h * 0.2, h_min)
-    system.terminate(state)
     return _finish(rec, times, rows, messages, {"steps": len(times) - 1, "rejected": rejected}, stopped)

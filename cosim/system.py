@@ -305,7 +305,17 @@ class System(Block):
     # -- Block interface (a System nests) ---------------------------------------------------------
     def start(self, info: RunInfo) -> SystemState:
         """Initialize every block and compute consistent outputs at ``info.t0``."""
-        states = {b: blk.initialize(info) for b, blk in self.blocks.items()}
+        states: dict[str, Any] = {}
+        try:
+            for b, blk in self.blocks.items():
+                states[b] = blk.initialize(info)
+        except BaseException:  # free what was opened (FMU instances) before the failure propagates
+            for b, st in reversed(list(states.items())):
+                try:
+                    self.blocks[b].terminate(st)
+                except Exception:  # the first failure is the one to report
+                    pass
+            raise
         return SystemState(states, {})
 
     def initialize(self, info: RunInfo) -> SystemState:

@@ -14,7 +14,6 @@ model-exchange FMU is integrated by :mod:`cosim.blocks.fmu_me` with its events.
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import weakref
@@ -316,10 +315,7 @@ class FMUBlock(Block):
         for g in state.outputs:
             inst.get(g.type, g.vr, g.values)
             if g.type == "Real":
-                values = g.values[:]
-                if not all(map(math.isfinite, values)):
-                    bad = next(n for n, v in zip(g.names, values) if not math.isfinite(v))
-                    raise FloatingPointError(f"FMU block {self.name!r}: output {bad!r} is not finite at t={t:.9g}")
+                values = g.values[:]  # a non-finite value is returned: the master stops the run on its row
             elif g.type == "String":
                 values = [v.decode("utf-8") for v in g.values]
             elif g.type == "Boolean":

@@ -186,8 +186,11 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
     messages: list[LogMessage] = []
     info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
                    tolerance=settings.rtol, log=messages.append)
-    runs = [b.initialize(info) for b in fmus]
+    runs: list[Any] = []
+    failure = None
     try:
+        for b in fmus:
+            runs.append(b.initialize(info))
         n = settings.steps
         rows = np.empty((n + 1, len(cols)))
         carry = np.concatenate([step.sym.x0, step.sym.d0]).astype(float)
@@ -205,15 +208,18 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
             inst = runs[fail[0].value].instance
             fn = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")[fail[1].value]
             t_fail = settings.start_time + (done - (1 if fn == "fmi2DoStep" else 0)) * settings.step
-            raise FMUError(inst.block, fn, fail[2].value, t_fail, inst.last_error)
+            err = FMUError(inst.block, fn, fail[2].value, t_fail, inst.last_error)
+            failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
     finally:
         for b, r in zip(fmus, runs):
             b.terminate(r)
-    return _result(system, cols, rows[:done], settings, messages)
+    return _result(system, cols, rows[:done], settings, messages, failure)
 
 
-def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messages: list[LogMessage]) -> Result:
-    """The Result in the master's column order, cut before the first non-finite or out-of-bound value."""
+def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messages: list[LogMessage],
+            failure: str | None = None) -> Result:
+    """The Result in the master's column order, cut before the first non-finite or out-of-bound value;
+    ``failure`` (an FMI call that failed after the last row) is the stop reason otherwise."""
     order = list(system.outputs) + [c for c in cols if c not in system.outputs]
     frame = pd.DataFrame(rows, columns=cols)[order]
     times = settings.start_time + np.arange(len(frame)) * settings.step
@@ -230,9 +236,13 @@ def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messa
         block, var = order[j].rsplit(".", 1)
         value = values[k, j]
         why = "is not finite" if not np.isfinite(value) else "left its declared bounds"
-        stopped = f"block {block!r}, variable {var!r} = {value!r} {why} at t={times[k]:.10g}"
+        stopped = f"block {block!r}, variable {var!r} = {float(value):g} {why} at t={float(times[k]):.10g}"
         messages.append(LogMessage(float(times[k]), block, "error", stopped))
         frame, times = frame.iloc[:k], times[:k]
+    elif failure is not None:
+        stopped = failure
+        messages.append(LogMessage(float(times[-1]) if len(times) else settings.start_time,
+                                   failure.split("'")[1], "error", failure))
     frame.insert(0, "time", times)
     return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)})
 

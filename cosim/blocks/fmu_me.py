@@ -148,13 +148,12 @@ class MEIntegrator:
 
     def _commit(self, t: float, x: np.ndarray, kind: str | None) -> None:
         """Accept ``(t, x)``: completed step, then the event iteration if an event is due."""
-        if not np.isfinite(x).all():
-            bad = self.state_names[int(np.flatnonzero(~np.isfinite(x))[0])]
-            raise FloatingPointError(f"FMU block {self.block.name!r}: state {bad!r} is not finite at t={t:.9g}")
         self.t = t
         self.x[:] = x
         self.inst.set_time(t)
         self.inst.set_x(self._xp, self.nx)
+        if not np.isfinite(x).all():  # no events from a diverged state: the master stops on this row
+            return
         if self.call_completed:
             step_event, terminate = self.inst.completed_step()
             if terminate:

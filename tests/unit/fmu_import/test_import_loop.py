@@ -51,8 +51,37 @@ def test_two_fmus_and_fmu_to_fmu_connections(fmus):
 def test_fmu_error_names_block_function_and_time(fmus):
     system = System("s", [robot(fmus), Constant("w", {"omega_R": 3e13, "omega_L": 3e13})],
                     [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
-    with pytest.raises(FMUError, match=r"FMU block 'robot': fmi2DoStep returned Error at t=0.03: state 1 left"):
-        run_fmu_loop(system, Settings(stop_time=1.0, step=0.01))
+    settings = Settings(stop_time=1.0, step=0.01)
+    ours = run_fmu_loop(system, settings)  # the run stops, keeping its rows, as the Python master does
+    assert ours.stopped.startswith("FMU block 'robot': fmi2DoStep returned Error at t=0.03: state 1 left")
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    assert ref.stopped == ours.stopped and len(ours.frame) == len(ref.frame) == 4  # t = 0 .. 0.03
+    np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
+    assert ours.messages[-1].block == "robot" and ours.messages[-1].category == "error"
+
+
+def test_a_failing_initialize_frees_the_fmus_already_opened(fmus):
+    opened = []
+
+    class Tracked(FMUBlock):
+        def initialize(self, info):
+            opened.append(super().initialize(info))
+            return opened[-1]
+
+    class Broken(FMUBlock):
+        def initialize(self, info):
+            raise RuntimeError("initialize of 'twin' failed")
+
+    a = Tracked("robot", fmus["ddr"], params={"r": 1.0, "W": 1.0}, start=START)
+    b = Broken("twin", fmus["ddr"], params={"r": 1.0, "W": 1.0})
+    system = System("pair", [a, b, Constant("w", {"omega_R": 1.0, "omega_L": 1.0})],
+                    [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L"),
+                     ("w.omega_R", "twin.omega_R"), ("w.omega_L", "twin.omega_L")])
+    for compiled in (True, False):  # the C loop and System.start
+        opened.clear()
+        with pytest.raises(RuntimeError, match="initialize of 'twin' failed"):
+            simulate(system, Settings(stop_time=0.1, step=0.01, compiled=compiled))
+        assert len(opened) == 1 and not opened[0].instance.alive
 
 
 def test_non_finite_value_stops_like_the_python_master(fmus):
@@ -81,3 +110,46 @@ def test_unsupported_systems_say_why(fmus, make, reason):
     assert reason in fmu_loop_unsupported(system)
     with pytest.raises(ValueError, match="cannot run in the compiled FMU loop"):
         run_fmu_loop(system, Settings(stop_time=1.0, step=0.1))
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss_seidel", "variable"])
+def test_an_exception_in_a_step_frees_the_fmu_instances(fmus, algorithm):
+    from cosim.blocks.base import Block, Port
+
+    opened = []
+
+    class Tracked(FMUBlock):
+        def initialize(self, info):
+            opened.append(super().initialize(info))
+            return opened[-1]
+
+    class Fails(Block):
+        def __init__(self):
+            super().__init__("fails", [Port("u")], [Port("y")], can_rollback=True)
+
+        def initialize(self, info):
+            return 0.0
+
+        def outputs_at(self, t, state, inputs):
+            return {"y": 0.0}
+
+        def advance(self, t, h, state, inputs):
+            if t >= 0.02:
+                raise ValueError("block 'fails' broke at t=0.02")
+            return state
+
+    plant = Tracked("robot", fmus["ddr"], params={"r": 1.0, "W": 1.0}, start=START)
+    system = System("s", [plant, Fails(), Constant("w", {"omega_R": 1.0, "omega_L": 1.0})],
+                    [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L"), ("robot.x", "fails.u")])
+    with pytest.raises(ValueError, match="block 'fails' broke"):
+        simulate(system, Settings(stop_time=1.0, step=0.01, algorithm=algorithm))
+    assert len(opened) == 1 and not opened[0].instance.alive
+
+
+def test_an_fmu_error_in_the_python_master_stops_the_run_with_its_rows(fmus):
+    system = System("s", [robot(fmus), Constant("w", {"omega_R": 3e13, "omega_L": 3e13})],
+                    [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
+    for algorithm in ("gauss_seidel", "variable"):
+        result = simulate(system, Settings(stop_time=1.0, step=0.01, algorithm=algorithm))
+        assert result.stopped.startswith("FMU block 'robot': fmi2DoStep returned Error at t=0.0"), algorithm
+        assert len(result.frame) >= 1 and np.isfinite(result.frame.to_numpy(dtype=float)).all()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import re
+
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
@@ -124,9 +126,10 @@ def test_casadi_fmi3_me_matches_fmpy(fmus):
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
 def test_non_finite_state_stops_with_block_variable_and_time(fmus):
-    block = FMUBlock("osc", fmus["casadi_osc"], params={"k": -1e308})
-    state = block.initialize(RunInfo(0.0, 1.0, 0.1))
-    with pytest.raises(FloatingPointError, match=r"FMU block 'osc': state '(p|v)' is not finite at t="):
-        for i in range(10):
-            state = block.advance(0.1 * i, 0.1, state, {"F": 0.0})
-    block.terminate(state)
+    from cosim.simulate import Settings, simulate as run
+    from cosim.system import System
+
+    block = FMUBlock("osc", fmus["casadi_osc"], params={"k": -1e308}, inputs={"F": 0.0})
+    result = run(System("s", [block], []), Settings(stop_time=1.0, step=0.1))
+    assert re.fullmatch(r"block 'osc', variable '(p|y|v)' = (-?inf|nan) is not finite at t=0\.\d+", result.stopped)
+    assert 1 <= len(result.frame) < 11 and np.isfinite(result.frame.to_numpy(dtype=float)).all()
