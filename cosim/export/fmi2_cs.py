@@ -179,7 +179,7 @@ def model_description(model: Model, ident: str, sources: list[str], token: str, 
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     direct = feedthrough(model)
-    for i, name in enumerate(model.outputs):
+    for i, name in sorted(enumerate(model.outputs), key=lambda item: layout.vr(item[1])):  # FMI 2: index order
         deps = [layout.vr(u) + 1 for j, u in enumerate(layout.free_inputs) if direct[i, j]]
         ET.SubElement(outputs, "Unknown", index=str(layout.vr(name) + 1), dependencies=" ".join(map(str, deps)))
     calculated = [n for n in model.outputs if layout.calculated(n)]

@@ -246,3 +246,20 @@ def test_a_sample_table_drives_the_last_inputs(tmp_path):
     fmu.freeInstance()
     with pytest.raises(ExportError, match="must be its last inputs"):
         export_fmi2_cs(b.build(), tmp_path / "bad.fmu", samples=Samples(("x",), np.ones((1, 1)), 1.0, 0.0))
+
+
+def test_model_structure_outputs_are_in_scalar_variable_index_order():
+    from cosim.export.fmi2_cs import model_description
+    from cosim.model import Model, Variable
+
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    variables = [Variable("x", "state", 1.0), Variable("u", "input", 0.0), Variable("speed", "output", 0.0)]
+    model = Model.from_functions("mixed", "a calculated output listed before a state output", variables,
+                                 ca.Function("f", [x, u, ca.SX(0, 1)], [-x + u]),
+                                 ca.Function("h", [x, u, ca.SX(0, 1)], [ca.vertcat(2 * x + u, x)]), ["speed", "x"])
+    root = model_description(model, "mixed", [], "{0}", Experiment(), 0.01)
+    names = [v.get("name") for v in root.find("ModelVariables")]
+    unknowns = [(int(e.get("index")), e.get("dependencies")) for e in root.find("ModelStructure/Outputs")]
+    assert [i for i, _ in unknowns] == sorted(i for i, _ in unknowns)  # FMI 2.0 section 2.2.8
+    assert [names[i - 1] for i, _ in unknowns] == ["x", "speed"]
+    assert dict(unknowns) == {names.index("x") + 1: "", names.index("speed") + 1: str(names.index("u") + 1)}
