@@ -152,9 +152,10 @@ def _model_block(loaded: LoadedStudy, variant: str, name: str, spec: S.BlockSpec
                                    f"model {spec.model!r} has no {what[:-1] if what != 'start' else 'state'} "
                                    f"{key!r}{_hint(key, list(known))}")
     for key, value in spec.parameters.items():
-        if isinstance(value, str):
-            raise loaded.error(_variant_path(loaded, variant, "blocks", name, "parameters", key),
-                               f"parameter {key!r} of model {spec.model!r} takes a number, got {value!r}")
+        try:
+            model.param_vector({key: value})  # a number, or one of the parameter's named choices
+        except ValueError as exc:
+            raise loaded.error(_variant_path(loaded, variant, "blocks", name, "parameters", key), str(exc)) from None
     for key, (signal, _) in errors.items():
         if key not in model.params:
             raise loaded.error(_variant_path(loaded, variant, "signals", signal, "parameters", key),

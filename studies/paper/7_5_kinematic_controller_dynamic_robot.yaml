@@ -31,7 +31,7 @@ blocks:
     start: {x: 0.0, y: -1.0, theta: 1.5707963267948966, v: 0.0, omega: 0.0}
   dynamic_controller:
     model: sync_dynamic_ddr
-    parameters: {K1: 1.0, K2: 4.0, KD1: 0.0, KD2: 0.0, eta_mode: 0, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+    parameters: {K1: 1.0, K2: 4.0, KD1: 0.0, KD2: 0.0, eta_mode: omni, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
   dynamic_guidance:
     field: field
 

@@ -23,7 +23,7 @@ blocks:
     start: {x: 0.0, y: -1.0, theta: -1.5707963267948966, v: 0.0, omega: 0.0}
   controller:
     model: sync_dynamic_ddr
-    parameters: {K1: 1.0, K2: 4.0, KD1: 2.0, KD2: 2.0, eta_mode: 1, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
+    parameters: {K1: 1.0, K2: 4.0, KD1: 2.0, KD2: 2.0, eta_mode: directional, M: 1.0, I: 0.125, r: 1.0, W: 1.0}
   guidance:
     field: field
 
