@@ -12,9 +12,7 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
-import subprocess
 import tempfile
 import weakref
 from dataclasses import dataclass
@@ -272,35 +270,17 @@ def cosim_step(system, h: float, algorithm: str) -> StepFunction:
     return StepFunction(_expand(fun), sym, nx, h)
 
 
-def _cache_dir() -> Path:
-    root = os.environ.get("COSIM_CACHE") or os.path.join(os.environ.get("XDG_CACHE_HOME") or
-                                                          os.path.join(Path.home(), ".cache"), "hpf-cosim")
-    path = Path(root) / "fused"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+def compile_function(fun: ca.Function) -> ca.Function:
+    """Code-generate ``fun`` to C, compile it to a shared library with ``$CC`` (cached by a hash of
+    the generated source, see :func:`cosim.export.compiler.cached_library`) and load it back as an
+    external casadi.Function."""
+    from cosim.export.compiler import cached_library
 
-
-def compile_function(fun: ca.Function, compiler: str = "cc") -> ca.Function:
-    """Code-generate ``fun`` to C, compile it to a shared library (cached by a hash of the
-    generated source) and load it back as an external casadi.Function."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("fused.c", {"with_header": False})
         cg.add(fun)
-        src = Path(cg.generate(tmp + os.sep))
-        code = src.read_text()
-    key = hashlib.sha256((code + compiler).encode()).hexdigest()[:16]
-    lib = _cache_dir() / f"{fun.name()}_{key}.so"
-    if not lib.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            c = Path(tmp) / "fused.c"
-            c.write_text(code)
-            out = Path(tmp) / lib.name
-            cmd = [compiler, "-O2", "-fPIC", "-shared", str(c), "-o", str(out), "-lm"]
-            done = subprocess.run(cmd, capture_output=True, text=True)
-            if done.returncode:
-                raise RuntimeError(f"compiling the fused function failed ({' '.join(cmd)}):\n{done.stderr[-2000:]}")
-            os.replace(out, lib)  # atomic: concurrent runs never load a half-written library
-    return ca.external(fun.name(), str(lib))
+        code = Path(cg.generate(tmp + os.sep)).read_text()
+    return ca.external(fun.name(), str(cached_library(code, fun.name(), "fused")))
 
 
 class Runner:

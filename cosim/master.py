@@ -22,7 +22,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from cosim.blocks.fmu_api import FMUError
-from cosim.blocks.fmu_loop import fmu_loop_unsupported, run_fmu_loop
+from cosim.blocks.fmu_loop import LoopCompileError, fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.base import LogMessage, PortType, RunInfo
 from cosim.errors import RollbackError
 from cosim.results import Result
@@ -130,10 +130,16 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     """Fixed-step Jacobi or Gauss-Seidel, block by block (or compiled when all native)."""
     if system.is_native and settings.compiled:
         return _run_compiled(system, settings)
+    notes: list[LogMessage] = []
     if settings.compiled and settings.algorithm == "jacobi":
         if fmu_loop_unsupported(system) is None:  # native blocks + FMI 2 CS FMUs: the loop in C
-            return run_fmu_loop(system, settings)
+            try:
+                return run_fmu_loop(system, settings)
+            except LoopCompileError as err:  # no C compiler (or cache): the same algorithm in Python
+                notes.append(LogMessage(settings.start_time, system.name, "warning",
+                                        f"{err}; running the Python Jacobi loop instead"))
     messages, ext, state, rec = _begin(system, settings)
+    messages[:0] = notes
     n, h, t0 = settings.steps, settings.step, settings.start_time
     try:
         times, rows = [t0], [rec.values(state)]

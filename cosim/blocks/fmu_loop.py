@@ -17,9 +17,7 @@ draws samples, and the system has no external inputs
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import subprocess
 import tempfile
 from ctypes import POINTER, c_double, c_int, c_uint, c_void_p
 from pathlib import Path
@@ -117,21 +115,18 @@ def fmu_loop_unsupported(system: Any) -> str | None:
     return None
 
 
+class LoopCompileError(RuntimeError):
+    """The C loop could not be compiled or loaded (no compiler, a failed build, no writable cache)."""
+
+
 def _library(code: str) -> ctypes.CDLL:
-    root = os.environ.get("COSIM_CACHE") or os.path.join(os.environ.get("XDG_CACHE_HOME") or
-                                                          os.path.join(Path.home(), ".cache"), "hpf-cosim")
-    lib = Path(root) / "fmu_loop" / f"fmu_loop_{hashlib.sha256(code.encode()).hexdigest()[:16]}.so"
-    if not lib.exists():
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as tmp:
-            src, out = Path(tmp) / "fmu_loop.c", Path(tmp) / lib.name
-            src.write_text(code)
-            cmd = ["cc", "-O2", "-fPIC", "-shared", str(src), "-o", str(out), "-lm"]
-            done = subprocess.run(cmd, capture_output=True, text=True)
-            if done.returncode:
-                raise RuntimeError(f"compiling the FMU loop failed ({' '.join(cmd)}):\n{done.stderr[-2000:]}")
-            os.replace(out, lib)
-    return ctypes.CDLL(str(lib))
+    from cosim.export.compiler import cached_library
+    from cosim.export.description import ExportError
+
+    try:
+        return ctypes.CDLL(str(cached_library(code, "fmu_loop", "fmu_loop")))
+    except (ExportError, OSError) as err:
+        raise LoopCompileError(f"the compiled FMU loop is unavailable: {err}") from err
 
 
 def _ints(values: list[int], ctype: Any = c_int) -> Any:
@@ -247,4 +242,4 @@ def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messa
     return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)})
 
 
-__all__ = ["fmu_loop_unsupported", "run_fmu_loop"]
+__all__ = ["LoopCompileError", "fmu_loop_unsupported", "run_fmu_loop"]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shlex
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import fmpy
@@ -29,12 +31,71 @@ def fmi2_platform() -> str:
     return fmpy.platform
 
 
-def compile_command(sources: list[str], output: str) -> list[str]:
+def compile_command(sources: list[str], output: str, flags: tuple[str, ...] = FLAGS) -> list[str]:
     """The compiler command (``$CC`` or ``cc``) for a position-independent shared library."""
     cc = shlex.split(os.environ.get("CC", "cc"))
-    if shutil.which(cc[0]) is None:
-        raise ExportError(f"C compiler {cc[0]!r} not found; install gcc or clang or set CC")
-    return [*cc, *FLAGS, *sources, "-o", output, "-lm"]
+    if not cc or shutil.which(cc[0]) is None:
+        raise ExportError(f"C compiler {cc[0] if cc else os.environ.get('CC')!r} not found; "
+                          "install gcc or clang or set CC")
+    return [*cc, *flags, *sources, "-o", output, "-lm"]
+
+
+LIBRARY_FLAGS = ("-shared", "-fPIC", "-O2")  # symbols stay visible: loaded with ctypes / casadi.external
+
+
+def cache_dir(kind: str) -> Path:
+    """A writable folder ``kind`` for compiled libraries: under ``$COSIM_CACHE``, else
+    ``$XDG_CACHE_HOME/hpf-cosim`` (``~/.cache/hpf-cosim``), else ``<tempdir>/hpf-cosim``."""
+    root = os.environ.get("COSIM_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "hpf-cosim")
+    tried = []
+    for base in (root, os.path.join(tempfile.gettempdir(), "hpf-cosim")):
+        path = Path(base) / kind
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            tried.append(f"{path} ({err.strerror})")
+            continue
+        if os.access(path, os.W_OK | os.X_OK):
+            return path
+        tried.append(f"{path} (not writable)")
+    raise ExportError(f"no writable cache folder for compiled libraries: tried {', '.join(tried)}; set COSIM_CACHE")
+
+
+def cached_library(code: str, stem: str, kind: str) -> Path:
+    """The shared library compiled from C ``code`` with ``$CC`` (cached by a hash of the code and
+    the compiler command). The library is written under a temporary name in the cache folder and
+    renamed, so concurrent processes never load a half-written file. Raises ExportError when the
+    compiler is missing or fails."""
+    compiler = [*shlex.split(os.environ.get("CC", "cc")), *LIBRARY_FLAGS]
+    key = hashlib.sha256("\0".join([code, *compiler]).encode()).hexdigest()[:16]
+    folder = cache_dir(kind)
+    lib = folder / f"{stem}_{key}.so"
+    if lib.exists():
+        return lib
+    with tempfile.TemporaryDirectory() as tmp:
+        src, out = Path(tmp) / f"{stem}.c", Path(tmp) / f"{stem}.so"
+        command = compile_command([str(src)], str(out), LIBRARY_FLAGS)
+        src.write_text(code)
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise ExportError(f"compiling {stem} failed ({shlex.join(command)}):\n{done.stderr.strip()[-2000:]}")
+        fd, part = tempfile.mkstemp(prefix=f".{lib.name}.", suffix=".part", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(out.read_bytes())
+            os.chmod(part, 0o755 & ~_umask())
+            os.replace(part, lib)
+        except BaseException:
+            Path(part).unlink(missing_ok=True)
+            raise
+    return lib
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def compile_shared(workdir: Path, sources: list[str], output: str) -> bytes:

@@ -153,3 +153,17 @@ def test_an_fmu_error_in_the_python_master_stops_the_run_with_its_rows(fmus):
         result = simulate(system, Settings(stop_time=1.0, step=0.01, algorithm=algorithm))
         assert result.stopped.startswith("FMU block 'robot': fmi2DoStep returned Error at t=0.0"), algorithm
         assert len(result.frame) >= 1 and np.isfinite(result.frame.to_numpy(dtype=float)).all()
+
+
+def test_without_a_c_compiler_the_default_path_falls_back_to_the_python_loop(fmus, monkeypatch, tmp_path):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))  # empty: the loop must be compiled
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    system = loop(robot(fmus))
+    settings = Settings(stop_time=0.2, step=0.01)
+    assert fmu_loop_unsupported(system) is None
+    ours = simulate(system, settings)
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    assert ours.completed and len(ours.frame) == 21
+    np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=0)
+    note = ours.messages[0]
+    assert note.category == "warning" and "no-such-cc" in note.text and "Python Jacobi loop" in note.text
