@@ -139,13 +139,19 @@ def linearize(target: Any, at: Mapping[str, float] | float | None = None, *,
 
 
 def study_system(path: str | os.PathLike, variant: str = "base") -> Any:
-    """The System of a study file's ``variant`` (fields solved, signals inserted)."""
+    """The System of a study file's ``variant`` (fields solved, signals inserted, eq 58 relative
+    saturation limits from the unsaturated reference run, as ``cosim run`` does)."""
     from cosim.study.build import build_fields, build_system, effective_config
+    from cosim.study.run import with_relative_limits
     from cosim.study.schema import load_study
 
     loaded = load_study(path)
     effective_config(loaded, variant)  # an unknown variant is a StudyError with the file and line
-    return build_system(loaded, variant, build_fields(loaded, variant)).system
+    fields = build_fields(loaded, variant)
+    built = build_system(loaded, variant, fields)
+    if built.relative:
+        built, _ = with_relative_limits(loaded, variant, fields, built)
+    return built.system
 
 
 def _flatten_with_analysis_inputs(system: Any, inputs: Sequence[str] | None

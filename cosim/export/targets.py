@@ -86,7 +86,7 @@ def study_system(path: Path, variant: str = "base") -> tuple[Any, Experiment, in
     """The System of a study file's ``variant`` (eq 58 relative saturation limits from the
     unsaturated reference run, as ``cosim run`` does), its experiment and fused RK4 substeps."""
     from cosim.study.build import build_fields, build_system, effective_config
-    from cosim.study.run import _simulate
+    from cosim.study.run import with_relative_limits
     from cosim.study.schema import load_study
 
     loaded = load_study(path)
@@ -94,10 +94,6 @@ def study_system(path: Path, variant: str = "base") -> tuple[Any, Experiment, in
     fields = build_fields(loaded, variant, {})
     built = build_system(loaded, variant, fields)
     if built.relative:  # eq 58: T_m = C * max_t |T| of the unsaturated run
-        ref = build_system(loaded, variant, fields, without=tuple(built.relative))
-        frame, _ = _simulate(ref, False)
-        limits = {name: s.relative * float(abs(frame[[ref.sources[t] for t in s.at]].to_numpy()).max())
-                  for name, s in built.relative.items()}
-        built = build_system(loaded, variant, fields, limits=limits)
+        built, _ = with_relative_limits(loaded, variant, fields, built)
     sim = config.simulation
     return built.system, Experiment(0.0, float(sim.stop_time), float(sim.step)), int(sim.substeps)

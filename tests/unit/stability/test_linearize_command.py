@@ -1,5 +1,7 @@
 """`cosim linearize`: matrices and the stability report for a study or a registered model."""
 
+import numpy as np
+
 from cosim.cli import main
 
 STUDY = "studies/paper/7_6_dynamic_omni_damping.yaml"
@@ -64,3 +66,25 @@ def test_study_with_a_cosimulation_fmu_plant_is_a_clear_error(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "FMU block 'robot' (fsr_kinematic.fmu): a co-simulation FMU exposes no state derivatives" in err
     assert "cosim export fsr_kinematic --fmi 3 --kind me" in err and "Traceback" not in err
+
+
+def test_study_system_keeps_relative_saturation_like_cosim_run_and_export():
+    from pathlib import Path
+
+    from cosim.export.targets import study_system as export_system
+    from cosim.linearize import study_system
+    from cosim.study.build import build_fields, build_system
+    from cosim.study.run import with_relative_limits
+    from cosim.study.schema import load_study
+
+    path, variant = "studies/paper/7_9_robustness_dynamic.yaml", "sat95_relative"
+    system = study_system(path, variant)
+    assert "saturation" in system.blocks  # eq 58: T_m = C * peak of the unsaturated run
+    loaded = load_study(path)
+    fields = build_fields(loaded, variant)
+    _, notes = with_relative_limits(loaded, variant, fields, build_system(loaded, variant, fields))
+    limit = notes["saturation"]["limit"]
+    sat = system.blocks["saturation"]
+    assert 0 < limit < 0.1 and np.allclose(sat.upper, limit) and np.allclose(sat.lower, -limit)
+    exported = export_system(Path(path), variant)[0].blocks["saturation"]
+    assert np.allclose(exported.upper, limit) and np.allclose(exported.lower, -limit)
