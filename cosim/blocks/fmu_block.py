@@ -37,6 +37,9 @@ _PORT_TYPE = {"Real": PortType.REAL, "Float64": PortType.REAL, "Float32": PortTy
               "UInt16": PortType.INTEGER, "UInt32": PortType.INTEGER, "Int64": PortType.INTEGER,
               "UInt64": PortType.INTEGER, "Boolean": PortType.BOOLEAN, "String": PortType.STRING}
 _GROUPS = ("Real", "Integer", "Boolean", "String")  # API groups, in the order values are exchanged
+# the variable types exchanged through those groups (fmi2Get/SetReal/Integer/Boolean/String,
+# fmi3Get/SetFloat64/Int32/Boolean/String); other FMI 3 types need other getters and C types
+_EXCHANGED = {2: ("Real", "Integer", "Enumeration", "Boolean", "String"), 3: ("Float64", "Int32", "Boolean", "String")}
 
 
 @dataclass(frozen=True)
@@ -178,6 +181,7 @@ class FMUBlock(Block):
         self.rtol, self.event_tolerance, self.logging = rtol, event_tolerance, logging
         variables = [v for v in md.modelVariables if v.causality != "independent"]
         self.variables: dict[str, Any] = {v.name: v for v in variables}
+        self._exchanged = _EXCHANGED[int(md.fmiVersion[0])]
         self.values = self._checked_values(name, label, params or {}, start or {})
         in_vars = [v for v in variables if v.causality == "input"]
         for key in inputs or {}:
@@ -188,10 +192,10 @@ class FMUBlock(Block):
                          v.description or "") for v in in_vars]
         out_vars = [v for v in variables if v.causality == "output"]
         for v in in_vars + out_vars:
-            if v.dimensions or v.type not in _PORT_TYPE:
+            if v.dimensions or v.type not in self._exchanged:
                 raise ValueError(f"FMU block {name!r} ({label}): port {v.name!r} ({v.type}"
                                  f"{', array' if v.dimensions else ''}) is not supported; expected a scalar "
-                                 "Real, Integer, Boolean or String variable")
+                                 f"{', '.join(self._exchanged[:-1])} or {self._exchanged[-1]} variable")
         out_ports = [Port(v.name, _PORT_TYPE[v.type], v.unit or "", None, v.description or "") for v in out_vars]
         pars = [Parameter(v.name, self.values.get(v.name, _start(v)), _PORT_TYPE[v.type], v.unit or "",
                           v.description or "") for v in variables if v.causality == "parameter"]
@@ -227,6 +231,9 @@ class FMUBlock(Block):
             values[key] = value
         for key, value in values.items():
             v = self.variables[key]
+            if v.type not in self._exchanged:
+                raise ValueError(f"FMU block {name!r} ({label}): variable {key!r} has type {v.type}, which is not "
+                                 f"supported; values can be set for {', '.join(self._exchanged)} variables")
             if v.variability == "constant":
                 raise ValueError(f"FMU block {name!r} ({label}): variable {key!r} is constant")
             try:
