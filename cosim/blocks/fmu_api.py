@@ -73,6 +73,9 @@ class Instance:
         self.last_error = ""
         self.alive = True
         self.initialized = False
+        # noSetFMUStatePriorToCurrentPoint: true until a state is saved (it may then be restored,
+        # as the variable-step master's rollback does)
+        self.no_set_prior = True
 
     def check(self, function: str, status: int) -> None:
         """Raise :class:`FMUError` when ``status`` is worse than Warning."""
@@ -170,7 +173,7 @@ class Fmi2(Instance):
 
     # -- co-simulation ------------------------------------------------------------------
     def do_step(self, t: float, h: float) -> None:
-        status = self._do_step(self.c, t, h, 1)
+        status = self._do_step(self.c, t, h, int(self.no_set_prior))
         if status:
             self.time = t
             self.check("fmi2DoStep", status)
@@ -212,12 +215,13 @@ class Fmi2(Instance):
         """``(enter_event_mode, terminate)`` after an accepted integrator step."""
         self._enter.value = self._term.value = 0
         self.check("fmi2CompletedIntegratorStep", self._dll.fmi2CompletedIntegratorStep(
-            self.c, 1, byref(self._enter), byref(self._term)))
+            self.c, int(self.no_set_prior), byref(self._enter), byref(self._term)))
         return bool(self._enter.value), bool(self._term.value)
 
     # -- state and derivatives ----------------------------------------------------------
     def get_fmu_state(self) -> c_void_p:
         state = c_void_p()
+        self.no_set_prior = False
         self.check("fmi2GetFMUstate", self._dll.fmi2GetFMUstate(self.c, byref(state)))
         return state
 
@@ -298,7 +302,7 @@ class Fmi3(Instance):
 
     def do_step(self, t: float, h: float) -> None:
         f = self._flags
-        status = self._dll.fmi3DoStep(self.c, t, h, True, byref(f[0]), byref(f[1]), byref(f[2]),
+        status = self._dll.fmi3DoStep(self.c, t, h, self.no_set_prior, byref(f[0]), byref(f[1]), byref(f[2]),
                                       byref(self._t_out))
         if status:
             self.time = t
@@ -341,11 +345,12 @@ class Fmi3(Instance):
         f = self._flags
         f[0].value = f[1].value = False
         self.check("fmi3CompletedIntegratorStep", self._dll.fmi3CompletedIntegratorStep(
-            self.c, True, byref(f[0]), byref(f[1])))
+            self.c, self.no_set_prior, byref(f[0]), byref(f[1])))
         return f[0].value, f[1].value
 
     def get_fmu_state(self) -> c_void_p:
         state = c_void_p()
+        self.no_set_prior = False
         self.check("fmi3GetFMUState", self._dll.fmi3GetFMUState(self.c, byref(state)))
         return state
 

@@ -167,3 +167,26 @@ def test_without_a_c_compiler_the_default_path_falls_back_to_the_python_loop(fmu
     np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=0)
     note = ours.messages[0]
     assert note.category == "warning" and "no-such-cc" in note.text and "Python Jacobi loop" in note.text
+
+
+@pytest.mark.parametrize("algorithm, expected", [("jacobi", {1}), ("variable", {0})])
+def test_no_set_fmu_state_prior_is_false_when_the_run_may_roll_back(fmus, algorithm, expected):
+    flags = []
+
+    class Recording(FMUBlock):
+        def initialize(self, info):
+            run = super().initialize(info)
+            do_step = run.instance._do_step
+
+            def recorded(c, t, h, no_set):
+                flags.append(no_set)
+                return do_step(c, t, h, no_set)
+
+            run.instance._do_step = recorded
+            return run
+
+    plant = Recording("robot", fmus["ddr"], params={"r": 1.0, "W": 1.0}, start=START)
+    system = System("s", [plant, Constant("w", {"omega_R": 1.0, "omega_L": 0.5})],
+                    [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
+    result = simulate(system, Settings(stop_time=0.1, step=0.01, algorithm=algorithm, compiled=False))
+    assert result.completed and flags and set(flags) == expected
