@@ -56,6 +56,9 @@ class Result:
                 self.frame.to_csv(tmp, index=False)
             else:
                 self.frame.to_parquet(tmp, index=False)
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes the file private; give it the umask's mode
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):

@@ -92,7 +92,7 @@ def test_non_finite_value_stops_like_the_python_master(fmus):
     settings = Settings(stop_time=5.0, step=0.01)
     ours = run_fmu_loop(system, settings)
     ref = simulate(system, settings.model_copy(update={"compiled": False}))
-    assert ours.stopped == ref.stopped and "variable 'gx'" in ours.stopped
+    assert ours.stopped == ref.stopped and "variable 'gx' = nan is not finite at t=" in ours.stopped
     assert len(ours.frame) == len(ref.frame) < 501
     np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
 

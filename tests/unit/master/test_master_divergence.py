@@ -23,6 +23,7 @@ def _blowup(max_x=None):
 def test_blowup_stops_with_block_variable_time(mode):
     r = simulate(_blowup(), Settings(stop_time=2.0, step=0.01, **mode))
     assert r.stopped is not None and "block 'grow', variable 'x'" in r.stopped and "not finite" in r.stopped
+    assert "np.float64" not in r.stopped and ("= inf " in r.stopped or "= nan " in r.stopped), r.stopped
     t_stop = float(r.stopped.rsplit("t=", 1)[1])
     assert 0.95 < t_stop <= 1.1
     assert len(r.frame) > 50 and np.all(np.isfinite(r["grow.x"]))

@@ -1,5 +1,8 @@
 """Result: columns, atomic CSV/Parquet round trips, clear errors."""
 
+import os
+import stat
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -29,6 +32,12 @@ def test_save_round_trip_leaves_no_temporary(result, tmp_path, suffix):
     back = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
     np.testing.assert_allclose(back.to_numpy(), result.frame.to_numpy(), rtol=1e-12)
     assert [p.name for p in path.parent.iterdir()] == [path.name]
+    mask = os.umask(0o022)  # the file gets the umask's mode, not mkstemp's 0600
+    try:
+        again = result.save(tmp_path / f"again{suffix}")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE(again.stat().st_mode) == 0o644
 
 
 def test_bad_settings_are_clear():
