@@ -3,11 +3,12 @@
 A block declares, per instance, its named input and output ports (type, unit,
 default), its parameters and, for every output, the inputs it depends on
 directly (feedthrough). Its run-time state lives *outside* it: ``initialize``
-returns a state object that the master keeps in a :class:`Context`, passes back
-to ``outputs``/``advance``, and can save and restore (rollback) or copy.
+returns a state object that the master keeps (a System keeps one per block in a
+:class:`cosim.system.SystemState`), passes back to ``outputs_at``/``advance``, can
+save and restore (rollback, ``get_state``/``set_state``) and releases with ``terminate``.
 
     state = block.initialize(RunInfo(t0=0.0, stop_time=10.0, step=1e-2))
-    y = block.outputs(t, state, u)            # u, y: dict port name -> value
+    y = block.outputs_at(t, state, u)         # u, y: dict port name -> value
     state = block.advance(t, h, state, u)     # one communication step, inputs held
 
 Native blocks (CasADi models, the field, signals) keep immutable states (numpy
@@ -228,15 +229,3 @@ class Block:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, inputs={list(self.inputs)}, outputs={list(self.outputs)})"
-
-
-@dataclass
-class Context:
-    """Time and the state of every block of one run: save/restore it for rollback, copy it for
-    another run. ``states`` maps block name -> the block's state object."""
-
-    time: float
-    states: dict[str, Any]
-
-    def copy(self) -> "Context":
-        return Context(self.time, dict(self.states))

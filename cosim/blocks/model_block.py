@@ -96,10 +96,6 @@ class ModelBlock(Block):
             return self.substeps
         return max(self.substeps, math.ceil(h / self.max_step - 1e-12))
 
-    def step_function(self, h: float) -> ca.Function:
-        """``(x, u, p, h) -> x(h)`` used for a communication step of length ``h``."""
-        return _rk4_cached(self.model, self.substeps_for(h))
-
     def initialize(self, info: RunInfo) -> np.ndarray:
         return self.x0.copy()
 
