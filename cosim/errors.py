@@ -5,7 +5,7 @@ from __future__ import annotations
 from cosim.blocks.base import RollbackError
 from cosim.near_miss import suggest
 
-__all__ = ["CompositionError", "AlgebraicLoopError", "DivergenceError", "RollbackError", "suggest"]
+__all__ = ["CompositionError", "AlgebraicLoopError", "RollbackError", "suggest"]
 
 
 class CompositionError(ValueError):
@@ -14,11 +14,3 @@ class CompositionError(ValueError):
 
 class AlgebraicLoopError(RuntimeError):
     """An algebraic loop did not converge (names the blocks, the time and the residual)."""
-
-
-class DivergenceError(RuntimeError):
-    """A run produced NaN/inf or left a declared bound (carries block, variable, time)."""
-
-    def __init__(self, message: str, block: str, variable: str, time: float) -> None:
-        super().__init__(message)
-        self.block, self.variable, self.time = block, variable, time
