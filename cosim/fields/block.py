@@ -242,28 +242,6 @@ def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -
     return formula_field(spec, source)
 
 
-def data_path(loc: tuple, data: object) -> tuple:
-    """pydantic's error location without its tagged-union tags: the keys and indices present in ``data``."""
-    path: list = []
-    node = data
-    for part in loc:
-        if isinstance(node, dict) and part in node:
-            path.append(part)
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
-            path.append(part)
-            node = node[part]
-    return tuple(path)
-
-
-def format_path(path: tuple) -> str:
-    """``("workspace", "obstacles", 0, "radius")`` -> ``workspace.obstacles[0].radius``."""
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out
-
-
 def parse_field_spec(data: dict, source: str = "field", marks: dict | None = None):
     """Validate a field mapping (the ``field:`` section of a study, or a field file).
 
@@ -282,15 +260,11 @@ def parse_field_spec(data: dict, source: str = "field", marks: dict | None = Non
     try:
         return TypeAdapter(FieldSpec).validate_python(data)
     except ValidationError as exc:
+        from cosim.study.loader import data_path, format_path, line_of  # cosim.study imports cosim.fields
+
         first = exc.errors(include_url=False)[0]
-        path = data_path(tuple(first["loc"]), data)
-        full = prefix + path
-        line = None
-        if marks:
-            for n in range(len(full), -1, -1):  # the longest prefix with a mark
-                if full[:n] in marks:
-                    line = marks[full[:n]][0]
-                    break
+        full = prefix + data_path(tuple(first["loc"]), data)
+        line = line_of(marks, full) if marks else None
         where = f"{source}:{line}" if line else source
         raise FieldError(f"{where}: key '{format_path(full)}': {first['msg']} (got {first.get('input')!r})",
                          full, line) from None

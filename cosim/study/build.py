@@ -72,13 +72,13 @@ def build_fields(loaded: LoadedStudy, variant: str = "base", cache: dict | None 
 
 def _field_key(message: str, spec: Any) -> tuple:
     """The key path inside an inline field spec named by a field loader message ("key 'a.b.0'")."""
-    from cosim.study.schema import _data_path
+    from cosim.study.loader import data_path
 
     found = re.search(r"key '([^']*)'", message)
     if not found or not isinstance(spec, dict):
         return ()
     loc = tuple(int(p) if p.isdigit() else p for p in found.group(1).split(".") if p)
-    return _data_path(loc, spec)
+    return data_path(loc, spec)
 
 
 def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:

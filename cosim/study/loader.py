@@ -75,3 +75,18 @@ def line_of(marks: Marks, path: Path_) -> int | None:
         if tuple(path[:n]) in marks:
             return marks[tuple(path[:n])][0]
     return None
+
+
+def data_path(loc: tuple, data: Any) -> Path_:
+    """pydantic's error location without its union tags and validator names: the keys and
+    indices of ``loc`` that are present in ``data``."""
+    path: list[Any] = []
+    node = data
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            path.append(part)
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            path.append(part)
+            node = node[part]
+    return tuple(path)

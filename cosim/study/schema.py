@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pydantic_core import PydanticCustomError
 
 from cosim.study.expressions import Expression, ExpressionError
-from cosim.study.loader import Marks, StudyError, line_of, load_yaml
+from cosim.study.loader import Marks, StudyError, data_path, line_of, load_yaml
 
 Number = Union[float, int]
 
@@ -444,23 +444,9 @@ def load_study(path_or_text: str | Path, source: str | None = None) -> LoadedStu
     return LoadedStudy(config=config, source=source, base=base, marks=marks)
 
 
-def _data_path(loc: tuple, data: Any) -> tuple:
-    """Drop pydantic's union tags and validator names from ``loc``: keep keys present in the data."""
-    path: list[Any] = []
-    node = data
-    for part in loc:
-        if isinstance(node, dict) and part in node:
-            path.append(part)
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
-            path.append(part)
-            node = node[part]
-    return tuple(path)
-
-
 def _first_error(exc: ValidationError, data: Any, marks: Marks, source: str) -> StudyError:
     err = exc.errors(include_url=False)[0]
-    path = _data_path(tuple(err["loc"]), data)
+    path = data_path(tuple(err["loc"]), data)
     msg = err["msg"]
     if err["type"] == "unknown_key":
         path = path + (err["ctx"]["key"],)
