@@ -208,13 +208,18 @@ class StepFunction:
     h: float
 
 
+def _step_symbols(system, sym: SymbolicBlock) -> tuple[ca.MX, ...]:
+    """Arguments of a compiled step: carry (states then discrete states), t, u, w, wn, p."""
+    nx, nd, nw = len(sym.x0), len(sym.d0), sym.nw
+    return (ca.MX.sym("c", nx + nd), ca.MX.sym("t"), ca.MX.sym("u", len(system.inputs)), ca.MX.sym("w", nw),
+            ca.MX.sym("wn", nw), ca.MX.sym("p", len(sym.p0)))
+
+
 def fused_step(system, h: float, substeps: int = 1) -> StepFunction:
     """The whole closed loop as one ODE, ``substeps`` RK4 steps per communication step h; samples
     (noise) and discrete states are held over the step, discrete states updated at its start."""
     sym = symbolic_system(system, h)
-    nx, nd, nu, npar, nw = len(sym.x0), len(sym.d0), len(system.inputs), len(sym.p0), sym.nw
-    carry, t, u, w, wn, p = (ca.MX.sym("c", nx + nd), ca.MX.sym("t"), ca.MX.sym("u", nu), ca.MX.sym("w", nw),
-                             ca.MX.sym("wn", nw), ca.MX.sym("p", npar))
+    nx, (carry, t, u, w, wn, p) = len(sym.x0), _step_symbols(system, sym)
     x, d = carry[:nx], carry[nx:]
     y = sym.h(t, x, u, p, w, d)
     x_next = _rk4(lambda tt, xx: sym.f(tt, xx, u, p, w, d), t, x, h, substeps)
@@ -231,9 +236,7 @@ def cosim_step(system, h: float, algorithm: str) -> StepFunction:
     parts = _parts(system, h)
     gr = _Graph(system, parts)
     sym = symbolic_system(system, h)
-    nx, nd, nu, npar, nw = len(sym.x0), len(sym.d0), len(system.inputs), len(sym.p0), sym.nw
-    carry, t, u, w, wn, p = (ca.MX.sym("c", nx + nd), ca.MX.sym("t"), ca.MX.sym("u", nu), ca.MX.sym("w", nw),
-                             ca.MX.sym("wn", nw), ca.MX.sym("p", npar))
+    nx, (carry, t, u, w, wn, p) = len(sym.x0), _step_symbols(system, sym)
     x, d = carry[:nx], carry[nx:]
     outs = gr.outputs(t, x, u, p, w, d)
     y = gr.flat_outputs(outs)
