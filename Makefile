@@ -4,13 +4,26 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-$(STAMP): pyproject.toml
+# the lock: the versions the committed manifest, benchmarks and CI were made with (empty: pyproject ranges)
+CONSTRAINTS ?= $(wildcard .ci/constraints.txt)
+PIN := $(if $(CONSTRAINTS),-c $(CONSTRAINTS))
+
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -e '.[dev]' $(PIN)
 	touch $(STAMP)
 
 install: $(STAMP)
+
+# rebuild fmus/ with the locked versions (what tests/unit/export/test_manifest.py compares against)
+fmus: $(STAMP)
+	$(BIN)/cosim build-fmus
+
+# write the lock from the current environment, after a deliberate upgrade
+lock: $(STAMP)
+	@{ sed -n '1,3p' .ci/constraints.txt; $(BIN)/pip freeze --exclude-editable; } > .ci/constraints.txt.new
+	mv .ci/constraints.txt.new .ci/constraints.txt
 
 demo: $(STAMP)
 	$(BIN)/cosim run studies/paper/7_8_antipodal_start.yaml --out out/demo
@@ -24,10 +37,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	@if [ "$$(id -u)" = 0 ] && ! ldconfig -p | grep -q libtbb.so.12; then \
 		(apt-get update -qq && apt-get install -y -qq libtbb12) || echo "warning: libtbb12 not installed: ecos (ecospy) tests are skipped"; fi
-	$(BIN)/pip install -q -e '.[dev,bench]'
+	$(BIN)/pip install -q -e '.[dev,bench]' $(PIN)
 	$(BIN)/python benchmarks/fields.py
 	$(BIN)/python benchmarks/master.py
 	$(BIN)/python benchmarks/master_fmu.py
 	$(BIN)/python benchmarks/multirobot.py
 
-.PHONY: install demo test bench
+.PHONY: install demo test bench fmus lock

@@ -19,7 +19,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{r['name']:<{width}}  {r['kind']:<10}  eq {r['equations']:<14}  {r['description']}")
         return 0
     m = cosim.models.get(args.name)
-    print(f"{m.name}: {m.description} (paper eq {', '.join(m.equations)})")
+    print(f"{m.name}: {m.description} Paper eq {', '.join(m.equations)}.")
     for v in m.variables.values():
         out = " (output)" if v.causality == "state" and v.name in m.outputs else ""
         print(f"  {v.causality:<9} {v.name:<14} start={v.start:<8g} [{v.unit}] {v.description}{out}")

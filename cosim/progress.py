@@ -28,6 +28,7 @@ from tqdm import tqdm
 _choice: bool | None = None
 DELAY = 0.5  # seconds before a bar appears (short work shows none)
 WORKING_DELAY = 2.0  # seconds before work without a count (a field solve) shows its elapsed time
+_cli_verbosity: list[int | None] = [None]  # the running CLI command's -q/-v level (None: not in the CLI)
 _open_line = [False]  # a :func:`working` line is on stderr without its newline yet
 
 
@@ -87,6 +88,18 @@ def working(desc: str, requested: bool | None = None, delay: float | None = None
         thread.join()
 
 
+def notice(message: str, requested: bool | None = None) -> None:
+    """Say ``message`` on stderr, on its own line: a pause about to happen that has no count, such as
+    the first run's kernel compile. In a CLI command always (silent under ``--quiet``); from Python
+    when progress shows."""
+    shown = _cli_verbosity[0] >= 0 if _cli_verbosity[0] is not None else progress_on(requested)
+    if shown:
+        if _open_line[0]:
+            sys.stderr.write("\n")
+            _open_line[0] = False
+        tqdm.write(message, file=sys.stderr)
+
+
 class _Words(logging.Handler):
     """``warning: message`` (``error:``, ``info:``, ``debug:``) on stderr, the CLI's one-line form,
     on its own line beside progress bars and :func:`working` lines."""
@@ -130,11 +143,12 @@ def show_warnings_once(logger_name: str = "cosim.cli") -> None:
 def cli_session(verbosity: int = 0, progress: bool | None = None) -> Iterator[None]:
     """The CLI's output settings for one command, restored afterwards (tests call ``main`` in-process)."""
     root = logging.getLogger("cosim")
-    saved = (root.level, root.propagate, _choice)
+    saved = (root.level, root.propagate, _choice, _cli_verbosity[0])
     with warnings.catch_warnings():
         handler = configure_logging(verbosity)
         show_warnings_once()
         set_progress(progress)
+        _cli_verbosity[0] = verbosity
         try:
             yield
         finally:
@@ -142,6 +156,7 @@ def cli_session(verbosity: int = 0, progress: bool | None = None) -> Iterator[No
             root.setLevel(saved[0])
             root.propagate = saved[1]
             set_progress(saved[2])
+            _cli_verbosity[0] = saved[3]
 
 
-__all__ = ["bar", "cli_session", "configure_logging", "progress_on", "set_progress", "show_warnings_once", "working"]
+__all__ = ["bar", "cli_session", "configure_logging", "notice", "progress_on", "set_progress", "show_warnings_once", "working"]

@@ -51,7 +51,7 @@ def _sync_outputs(b: ModelBuilder, s1: ca.SX, s2: ca.SX, dth: ca.SX, s1_unit: st
 
 @register("sync_kinematic_ddr", "controller")
 def sync_kinematic_ddr() -> Model:
-    b = ModelBuilder("sync_kinematic_ddr", "Kinematic synchronizing controller for the DDR", ("15", "16", "17"))
+    b = ModelBuilder("sync_kinematic_ddr", "The kinematic synchronizing controller that aligns a differential-drive robot with the field.", ("15", "16", "17"))
     u = _inputs(b)
     K1, K2 = _gains(b)
     r = b.parameter("r", 1.0, "m", "wheel radius assumed by the controller", min=0.0)
@@ -66,7 +66,7 @@ def sync_kinematic_ddr() -> Model:
 
 @register("sync_kinematic_fsr", "controller")
 def sync_kinematic_fsr() -> Model:
-    b = ModelBuilder("sync_kinematic_fsr", "Kinematic synchronizing controller for the FSR", ("15", "16", "18"))
+    b = ModelBuilder("sync_kinematic_fsr", "The kinematic synchronizing controller that aligns a car-like robot with the field.", ("15", "16", "18"))
     u = _inputs(b)
     K1, K2 = _gains(b)
     r = b.parameter("r", 1.0, "m", "wheel radius assumed by the controller", min=0.0)
@@ -83,7 +83,7 @@ def sync_kinematic_fsr() -> Model:
 
 @register("sync_dynamic_ddr", "controller")
 def sync_dynamic_ddr() -> Model:
-    b = ModelBuilder("sync_dynamic_ddr", "Dynamic synchronizing controller with damping for the DDR",
+    b = ModelBuilder("sync_dynamic_ddr", "The dynamic synchronizing controller with damping for a dynamic differential-drive robot.",
                      ("19", "20", "21", "22"))
     u = _inputs(b, dynamic=True)
     K1, K2 = _gains(b)

@@ -54,13 +54,13 @@ def _one_motor_Q(U: Sequence[ca.SX], p: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]
 _WHEEL = (("r", 1.0, "m", "wheel radius"), ("W", 1.0, "m", "track width"))
 
 SKID_STEER = LinearActuation(
-    "skid_steer_kinematic", "Skid-steer robot, four driven wheels (over-actuated, A is 2x4)",
+    "skid_steer_kinematic", "A kinematic skid-steer robot with four driven wheels (over-actuated: A is 2x4).",
     (("omega_FR", "front right wheel speed"), ("omega_RR", "rear right wheel speed"),
      ("omega_FL", "front left wheel speed"), ("omega_RL", "rear left wheel speed")),
     _WHEEL, _skid_Q)
 
 ONE_MOTOR = LinearActuation(
-    "ddr_one_motor_kinematic", "DDR whose left motor has failed: only omega_R drives (under-actuated, A is 2x1)",
+    "ddr_one_motor_kinematic", "A kinematic differential-drive robot whose left motor has failed, so only omega_R drives it (under-actuated: A is 2x1).",
     (("omega_R", "right wheel speed"),), _WHEEL, _one_motor_Q)
 
 
@@ -75,7 +75,7 @@ def linear_robot(act: LinearActuation) -> Model:
 
 def pinv_controller(act: LinearActuation) -> Model:
     name = "sync_kinematic_pinv_" + act.name.removesuffix("_kinematic")
-    b = ModelBuilder(name, f"Kinematic synchronizing controller, pseudo-inverse actuation, for {act.name}",
+    b = ModelBuilder(name, f"The kinematic synchronizing controller with pseudo-inverse actuation for {act.name}.",
                      ("15", "41", "42"))
     u = _inputs(b)
     K1, K2 = _gains(b)

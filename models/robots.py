@@ -29,7 +29,7 @@ def _kinematic(b: ModelBuilder, theta: ca.SX, v: ca.SX, omega: ca.SX) -> Model:
 
 @register("ddr_kinematic", "robot")
 def ddr_kinematic() -> Model:
-    b = ModelBuilder("ddr_kinematic", "Differential drive robot, kinematic: wheel speeds in", ("7", "8"))
+    b = ModelBuilder("ddr_kinematic", "A kinematic differential-drive robot driven by its two wheel speeds.", ("7", "8"))
     _, _, th = _pose(b)
     wR = b.input("omega_R", 0.0, "rad/s", "right wheel angular speed")
     wL = b.input("omega_L", 0.0, "rad/s", "left wheel angular speed")
@@ -41,7 +41,7 @@ def ddr_kinematic() -> Model:
 
 @register("fsr_kinematic", "robot")
 def fsr_kinematic() -> Model:
-    b = ModelBuilder("fsr_kinematic", "Front-wheel-steered (car-like) robot, kinematic", ("7", "9"))
+    b = ModelBuilder("fsr_kinematic", "A kinematic front-wheel-steered (car-like) robot driven by its rear wheel speed and steering angle.", ("7", "9"))
     _, _, th = _pose(b)
     wh = b.input("omega_h", 0.0, "rad/s", "rear wheel angular speed")
     phi = b.input("phi", 0.0, "rad", "front wheel steering angle", min=-math.pi / 2, max=math.pi / 2)
@@ -53,7 +53,7 @@ def fsr_kinematic() -> Model:
 
 @register("ddr_dynamic", "robot")
 def ddr_dynamic() -> Model:
-    b = ModelBuilder("ddr_dynamic", "Differential drive robot with second-order dynamics: wheel torques in",
+    b = ModelBuilder("ddr_dynamic", "A dynamic differential-drive robot (mass and inertia) driven by its two wheel torques.",
                      ("10", "11", "12"))
     _, _, th = _pose(b)
     v = b.state("v", 0.0, "m/s", "tangential speed")

@@ -25,8 +25,9 @@ def run(args: argparse.Namespace) -> int:
     from .kernels import ensure_compiled
 
     from cosim.examples import find
+    from cosim.progress import notice
 
-    ensure_compiled(notify=lambda message: print(message, file=sys.stderr, flush=True))  # first run only
+    ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)"
     args.field = find(args.field)
     if args.out is None:
         args.out = pathlib.Path("out") / args.field.stem

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse.linalg as spl
 from pydantic import BaseModel, ConfigDict, Field as PydField
 
-from cosim.progress import working
+from cosim.progress import notice, working
 
 from .errors import FieldError
 from .multigrid import SolveInfo, solve_multigrid
@@ -211,7 +211,7 @@ def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     solve over 2 s shows its elapsed time on stderr)."""
     from .kernels import ensure_compiled
 
-    ensure_compiled()
+    ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)" where progress shows
     with working(f"solving field {ws.source} ({spec.method}, {ws.nx}x{ws.ny} cells)"):
         solution = _solve(ws, spec)
     info = solution.info

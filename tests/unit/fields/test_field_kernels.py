@@ -27,3 +27,36 @@ def test_first_run_says_it_is_compiling(monkeypatch, studies, tmp_path, capsys):
 
     assert main(["field", str(studies / "neumann.yaml"), "--out", str(tmp_path / "o"), "--no-plot"]) == 0
     assert "compiling solver kernels (first run only)" in capsys.readouterr().err  # the CLI shows library logs
+
+
+def test_cosim_run_says_it_is_compiling_unless_quiet(monkeypatch, tmp_path, capsys):
+    """A study with a grid field compiles the kernels inside `cosim run` too (not only `cosim field`)."""
+    from cosim.cli import main
+
+    study = tmp_path / "grid.yaml"
+    study.write_text("""\
+name: grid
+field:
+  workspace: {extent: [0, 10, 0, 10], resolution: 0.5, start: [2, 2], target: [8, 8]}
+blocks:
+  robot: {model: ddr_kinematic, start: {x: 2.0, y: 2.0, theta: 0.0}}
+  controller: {model: sync_kinematic_ddr, parameters: {K1: 1.0, K2: 4.0}}
+  guidance: {field: field}
+connections:
+  - robot.x -> guidance.x
+  - robot.y -> guidance.y
+  - robot.x -> controller.x
+  - robot.y -> controller.y
+  - robot.theta -> controller.theta
+  - guidance.gx -> controller.gx
+  - guidance.gy -> controller.gy
+  - controller.omega_R -> robot.omega_R
+  - controller.omega_L -> robot.omega_L
+simulation: {stop_time: 0.1, step: 0.01}
+outputs: {plots: []}
+""")
+    monkeypatch.setattr(kernels, "cached", lambda: False)  # as in a fresh install
+    for quiet, shown in ((["-q"], False), ([], True)):
+        monkeypatch.setattr(kernels, "_ready", False)
+        assert main(["run", str(study), "--out", str(tmp_path / f"o{len(quiet)}"), "--no-progress", *quiet]) == 0
+        assert (kernels.MESSAGE in capsys.readouterr().err) is shown

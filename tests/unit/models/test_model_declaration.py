@@ -97,3 +97,16 @@ def test_feedthrough_of_an_mx_model():
     m = Model.from_functions("mx", "", [Variable("x", "state", 0.0), Variable("a", "input", 0.0),
                                         Variable("b", "input", 0.0)], f, h, ("x", "z"))
     assert m.feedthrough.tolist() == [[False, False], [False, True]]
+
+
+def test_every_registered_model_describes_itself_in_a_complete_sentence():
+    import re
+
+    import cosim.models
+
+    for name in cosim.models.names():
+        d = cosim.models.get(name).description
+        # a capital first letter, a final full stop, at least five words, no dangling preposition
+        assert re.fullmatch(r"[A-Z][^\n]*[a-z0-9)]\.", d), f"{name}: {d!r}"
+        assert len(d.split()) >= 5, f"{name}: {d!r}"
+        assert d.split()[-1].rstrip(".") not in {"in", "for", "of", "with", "by", "to"}, f"{name}: {d!r}"

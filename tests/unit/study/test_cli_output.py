@@ -164,3 +164,14 @@ def test_version_and_python_dash_m():
 
     proc = subprocess.run([sys.executable, "-m", "cosim", "--version"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == f"cosim (hpf-cosim) {__version__}"
+
+
+@pytest.mark.parametrize("argv", [["examples", "list"], ["models"]])
+def test_a_reader_that_leaves_early_ends_the_listing_quietly(argv):
+    """`cosim examples list | head -1`: no BrokenPipeError traceback, the shell's SIGPIPE status.
+    The reading end is closed before the command (still importing) writes, so its first write fails."""
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
