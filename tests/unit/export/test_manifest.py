@@ -26,4 +26,4 @@ def test_the_committed_manifest_is_what_a_full_build_writes(tmp_path, monkeypatc
     differ = sorted(k for k in set(manifest) | set(committed) if manifest.get(k) != committed.get(k))
     assert differ == [], (f"{len(differ)} of {len(committed)} entries differ from fmus/manifest.json: {differ}; "
                           f"rebuild with `cosim build-fmus` (casadi {version('casadi')}, fmpy {version('fmpy')})")
-    assert len(manifest) == 64 and "fmi2_cs/tour.fmu" in manifest
+    assert len(manifest) == 67 and "fmi2_cs/tour.fmu" in manifest and "fmi3_me/prop5_uniform_field.fmu" in manifest
