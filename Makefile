@@ -38,9 +38,6 @@ bench: $(STAMP)
 	@if [ "$$(id -u)" = 0 ] && ! ldconfig -p | grep -q libtbb.so.12; then \
 		(apt-get update -qq && apt-get install -y -qq libtbb12) || echo "warning: libtbb12 not installed: ecos (ecospy) tests are skipped"; fi
 	$(BIN)/pip install -q -e '.[dev,bench]' $(PIN)
-	$(BIN)/python benchmarks/fields.py
-	$(BIN)/python benchmarks/master.py
-	$(BIN)/python benchmarks/master_fmu.py
-	$(BIN)/python benchmarks/multirobot.py
+	@for script in benchmarks/*.py; do echo "== $$script"; OMP_NUM_THREADS=1 $(BIN)/python $$script || exit 1; done
 
 .PHONY: install demo test bench fmus lock

@@ -6,11 +6,12 @@ co-simulation (RK4 inside) and model exchange (integrated by the master). Figure
   FMI 2 CS / FMI 3 CS: the closed loop field -> synchronizing controller -> DDR FMU (paper 7.2 on
       the centerline field) in the compiled Jacobi loop (run_fmu_loop) against fmpy.simulate_fmu of
       the plant FMU alone (constant wheel speeds), both recording every step;
-  FMI 2 ME / FMI 3 ME: the plant alone (constant wheel speeds), our block integrating with RK4 at the
-      communication step (Python block loop), against fmpy.simulate_fmu's CVode (rtol 1e-10) and its
-      fixed-step Euler at the same step; the final-position error against the exact circular arc is
-      printed beside each (RK4 is the most accurate of the three, so the CVode/Euler ratios are at
-      equal or better accuracy for us);
+  FMI 2 ME / FMI 3 ME: the plant alone (constant wheel speeds), integrated with RK4 at the
+      communication step in the compiled loop (and, for reference, in the Python block loop, whose
+      model-exchange integration runs in the same C engine), against fmpy.simulate_fmu's CVode
+      (rtol 1e-10) and its fixed-step Euler at the same step; the final-position error against the
+      exact circular arc is printed beside each (RK4 is the most accurate of the three, so the
+      CVode/Euler ratios are at equal or better accuracy for us);
   FMI 2 CS plant alone in our compiled loop against ecos (ecospy) and libcosim (libcosimpy) stepping
       the same FMU (they record nothing; we record every step);
   the pure-Python block loop (the fallback for FMUs the C loop does not take).
@@ -149,9 +150,14 @@ def main() -> None:
         for version, fmu in fmus.items():
             block = FMUBlock("robot", fmu, kind="me", inputs=WHEELS)
             stop = m * STEP
-            result = simulate(System("plant", [block]), Settings(stop_time=stop, step=STEP))
+            plant, settings = System("plant", [block]), Settings(stop_time=stop, step=STEP)
+            result = run_fmu_loop(plant, settings)  # warm-up (the loop is compiled once, then cached)
+            python = simulate(plant, settings.model_copy(update={"compiled": False}))
+            assert result.completed and len(result.frame) == m + 1
+            same = float(np.max(np.abs(result.frame.to_numpy() - python.frame.to_numpy())))
             err = float(np.hypot(*(result.frame[["robot.x", "robot.y"]].iloc[-1].to_numpy() - arc(stop))))
-            ours = m / best_time(lambda: simulate(System("plant", [block]), Settings(stop_time=stop, step=STEP)), reps)
+            ours = m / best_time(lambda: run_fmu_loop(plant, settings), reps)
+            ours_python = m / best_time(lambda: simulate(plant, settings.model_copy(update={"compiled": False})), 1)
             for solver, opts in (("CVode", {"relative_tolerance": 1e-10}), ("Euler", {"step_size": STEP})):
                 ref_run = lambda: simulate_fmu(str(fmu), stop_time=stop, output_interval=STEP, fmi_type="ModelExchange",
                                                solver=solver, start_values=WHEELS, **opts)  # noqa: E731
@@ -159,9 +165,12 @@ def main() -> None:
                 ref_err = float(np.hypot(out["x"][-1] - arc(stop)[0], out["y"][-1] - arc(stop)[1]))
                 ref = m / best_time(ref_run, reps)
                 print(f"FMI {version} ME plant over {m} steps: final position error ours (RK4) {err:.1e} m, "
-                      f"fmpy {solver} {ref_err:.1e} m")
-                lines.append(figure(f"FMI {version} ME plant, RK4 (Python block loop)", ours,
-                                    f"fmpy.simulate_fmu {solver}", ref))
+                      f"fmpy {solver} {ref_err:.1e} m; compiled and Python loops differ by {same:.1e}")
+                lines.append(figure(f"FMI {version} ME plant, RK4 (compiled loop)", ours, f"fmpy.simulate_fmu {solver}",
+                                    ref))
+                if solver == "Euler":
+                    lines.append(figure(f"FMI {version} ME plant, RK4 (Python block loop)", ours_python,
+                                        f"fmpy.simulate_fmu {solver}", ref))
         system, settings = plant_alone(fmus[2]), Settings(stop_time=n * STEP, step=STEP)
         run_fmu_loop(system, settings)
         ours = n / best_time(lambda: run_fmu_loop(system, settings), reps)

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from cosim.blocks.fmu_api import FMUError
-from cosim.blocks.fmu_block import ended_message, terminated_block
+from cosim.blocks.fmu_block import ended_message, me_events, terminated_block
 from cosim.blocks.fmu_loop import LoopCompileError, fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.base import LogMessage, PortType, RunInfo
 from cosim.errors import RollbackError
@@ -143,11 +143,11 @@ def _ended(state: SystemState, times: list[float], messages: list[LogMessage]) -
     return True
 
 
-def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None) -> Result:
+def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None, events=None) -> Result:
     if stopped:
         messages.append(LogMessage(float(times[-1]) if len(times) else math.nan, stopped.split("'")[1],
                                    "error", stopped))
-    return Result(rec.frame(times, rows), messages, stopped, stats)
+    return Result(rec.frame(times, rows), messages, stopped, stats, events or {})
 
 
 def run_blocks(system: System, settings: "Settings") -> Result:
@@ -156,7 +156,7 @@ def run_blocks(system: System, settings: "Settings") -> Result:
         return _run_compiled(system, settings)
     notes: list[LogMessage] = []
     if settings.compiled and settings.algorithm == "jacobi":
-        if fmu_loop_unsupported(system) is None:  # native blocks + FMI 2 CS FMUs: the loop in C
+        if fmu_loop_unsupported(system) is None:  # native blocks + FMUs: the loop in C
             try:
                 return run_fmu_loop(system, settings)
             except LoopCompileError as err:  # no C compiler (or cache): the same algorithm in Python
@@ -192,8 +192,9 @@ def run_blocks(system: System, settings: "Settings") -> Result:
                     stopped = found[1]
                     times.pop(), rows.pop()
     finally:
+        events = me_events(state.states)
         system.terminate(state)
-    return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped)
+    return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped, events)
 
 
 def _compiled_setup(system: System, settings: "Settings") -> tuple[list[LogMessage], _Recorder, np.ndarray]:
@@ -346,4 +347,5 @@ def _variable_loop(system: System, settings: "Settings", messages: list[LogMessa
                 rejected += 1
                 state = system.set_state(two, snapshot)
                 h = max(h * max(0.2, 0.9 / math.sqrt(err)) if np.isfinite(err) else h * 0.2, h_min)
-    return _finish(rec, times, rows, messages, {"steps": len(times) - 1, "rejected": rejected}, stopped)
+    return _finish(rec, times, rows, messages, {"steps": len(times) - 1, "rejected": rejected}, stopped,
+                   me_events(state.states))

@@ -21,12 +21,15 @@ from cosim.blocks.base import LogMessage
 @dataclass
 class Result:
     """``frame``: time and every recorded ``block.variable``; ``messages``: log messages with
-    their category and block; ``stopped``: the divergence message (block, variable, time) or None."""
+    their category and block; ``stopped``: the divergence message (block, variable, time) or None;
+    ``events``: each model-exchange FMU block's events as ``(time, kind)`` (kind: time, state,
+    step, input, parameter)."""
 
     frame: pd.DataFrame
     messages: list[LogMessage] = field(default_factory=list)
     stopped: str | None = None
     statistics: dict[str, float] = field(default_factory=dict)
+    events: dict[str, list[tuple[float, str]]] = field(default_factory=dict)  # per model-exchange FMU block
 
     def __repr__(self) -> str:
         f = self.frame

@@ -71,13 +71,25 @@ class Instance:
     def __init__(self, fmu: Any, block: str, version: int, kind: str) -> None:
         self.fmu, self.block, self.version, self.kind = fmu, block, version, kind
         self.c = fmu.component
-        self.time = 0.0
+        self.clock: Any = None  # a model-exchange engine's state whose t_inst is the time (see time)
+        self._time = 0.0
         self.last_error = ""
         self.alive = True
         self.initialized = False
         # noSetFMUStatePriorToCurrentPoint: true until a state is saved (it may then be restored,
         # as the variable-step master's rollback does)
         self.no_set_prior = True
+
+    @property
+    def time(self) -> float:
+        """The instance's current time (the last time set; a C engine's own while it integrates)."""
+        return self._time if self.clock is None else self.clock.t_inst
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._time = value
+        if self.clock is not None:
+            self.clock.t_inst = value
 
     def check(self, function: str, status: int) -> None:
         """Raise :class:`FMUError` when ``status`` is worse than Warning."""

@@ -586,6 +586,11 @@ def terminated_block(states: Mapping[str, Any]) -> tuple[str, float] | None:
     return None
 
 
+def me_events(states: Mapping[str, Any]) -> dict[str, list[tuple[float, str]]]:
+    """The ``(time, kind)`` events of each model-exchange FMU block in a system's ``states``."""
+    return {name: list(s.me.events) for name, s in states.items() if isinstance(s, FMURun) and s.me is not None}
+
+
 def ended_message(block: str, time: float) -> LogMessage:
     """The info message of a run that an FMU block ended (FMI terminate request) at ``time``."""
     return LogMessage(time, block, "info", f"FMU block {block!r} ended the simulation at t={time:.10g}")
@@ -624,4 +629,5 @@ def _element_of(value: Any, index: int, variable: Any) -> Any:
     return value[index]
 
 
-__all__ = ["FMUArchive", "FMUBlock", "FMUError", "FMUUnsupportedError", "FMURun", "FMUSnapshot", "ended_message", "load_fmu", "terminated_block"]
+__all__ = ["FMUArchive", "FMUBlock", "FMUError", "FMUUnsupportedError", "FMURun", "FMUSnapshot", "ended_message", "load_fmu", "me_events",
+           "terminated_block"]

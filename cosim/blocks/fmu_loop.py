@@ -1,17 +1,22 @@
-"""The Jacobi master for a System of native blocks and FMI 2 / FMI 3 co-simulation FMUs, stepped in C.
+"""The Jacobi master for a System of native blocks and FMI 2 / FMI 3 FMUs (co-simulation and
+model exchange), stepped in C.
 
 The native blocks become one CasADi communication-step function (:func:`cosim.fused.cosim_step`
 of the native sub-system, whose inputs are the FMU outputs); it is code-generated together
 with a small C loop that calls each FMU's fmi2GetReal / fmi2SetReal / fmi2DoStep (FMI 3:
-fmi3GetFloat64 / fmi3SetFloat64 / fmi3DoStep) through the function pointers fmpy loaded. Per step, as :meth:`cosim.system.System.step` does in Python:
-FMU outputs at t -> native outputs at t -> FMU inputs, doStep(t, h), native step with inputs held.
+fmi3GetFloat64 / fmi3SetFloat64 / fmi3DoStep) through the function pointers fmpy loaded, and
+integrates model-exchange FMUs with :file:`me_engine.c` (RK4 with state, time and step events,
+termination, discrete Real inputs set in input events; the same algorithm as
+:class:`cosim.blocks.fmu_me.MEIntegrator`). Per step, as :meth:`cosim.system.System.step` does in
+Python: FMU outputs at t -> native outputs at t -> FMU inputs, doStep(t, h) or the integration
+over [t, t + h], native step with inputs held.
 
     result = run_fmu_loop(loop, Settings(stop_time=100.0, step=1e-3))   # same Result as simulate()
 
-Applies when every non-native block is an FMI 2 or 3 CS :class:`FMUBlock` with scalar Real
-(FMI 3: Float64) ports only whose
-direct-feedthrough outputs (read after its inputs are set) feed no other block, no native block
-draws samples, and the system has no external inputs
+Applies when every non-native block is an :class:`FMUBlock` (model exchange: integrated with
+RK4) whose outputs are scalar Real (Float64), Integer (Int32) or Boolean, whose connected inputs
+are scalar Real, whose outputs with feedthrough from a connected input feed no other block, no
+native block draws samples, and the system has no external inputs
 (:func:`fmu_loop_unsupported` says why not otherwise).
 """
 
@@ -19,9 +24,7 @@ from __future__ import annotations
 
 import ctypes
 import os
-import tempfile
 from ctypes import POINTER, c_double, c_int, c_uint, c_void_p
-from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -31,22 +34,45 @@ import pandas as pd
 from cosim.blocks.base import LogMessage, RunInfo
 from cosim.blocks.fmu_api import FMUError
 from cosim.blocks.fmu_block import FMUBlock, ended_message
+from cosim.blocks.fmu_me import ENGINE_FUNCTIONS, ENGINE_SOURCE, MEState
 from cosim.results import Result
 
 _DRIVER = r"""
-#include <math.h>
-#include <stdbool.h>
-#include <stddef.h>
 typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
+typedef int (*get_int_t)(void *, const unsigned *, size_t, int *);
 typedef int (*set_real_t)(void *, const unsigned *, size_t, const double *);
 typedef int (*do_step_t)(void *, double, double, int);
 typedef int (*get_f64_t)(void *, const unsigned *, size_t, double *, size_t);
+typedef int (*get_i32_t)(void *, const unsigned *, size_t, int *, size_t);
+typedef int (*get_bool3_t)(void *, const unsigned *, size_t, bool *, size_t);
 typedef int (*set_f64_t)(void *, const unsigned *, size_t, const double *, size_t);
 typedef int (*do_step3_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
-#define GET(f, vr_, n_, y_) (version[f] == 3 ? ((get_f64_t)get[f])(comp[f], vr_, n_, y_, n_) \
-                                            : ((get_real_t)get[f])(comp[f], vr_, n_, y_))
 #define SET(f, vr_, n_, y_) (version[f] == 3 ? ((set_f64_t)set[f])(comp[f], vr_, n_, y_, n_) \
                                             : ((set_real_t)set[f])(comp[f], vr_, n_, y_))
+
+/* n outputs of one type (0 Real / Float64, 1 Integer / Int32, 2 Boolean) into y as doubles */
+static int get_typed(int version, void *fn, void *c, int type, const unsigned *vr, size_t n, double *y) {
+    if (type == 0) return version == 3 ? ((get_f64_t)fn)(c, vr, n, y, n) : ((get_real_t)fn)(c, vr, n, y);
+    int s, iv[n];
+    bool bv[n];
+    if (type == 2 && version == 3) {
+        s = ((get_bool3_t)fn)(c, vr, n, bv, n);
+        for (size_t j = 0; j < n; j++) y[j] = bv[j];
+        return s;
+    }
+    s = version == 3 ? ((get_i32_t)fn)(c, vr, n, iv, n) : ((get_int_t)fn)(c, vr, n, iv);
+    for (size_t j = 0; j < n; j++) y[j] = iv[j];
+    return s;
+}
+
+/* every output group of FMU f (counts n[3f + type], value references from *vr) into *y */
+#define GET_ALL(f, n_, vr, y, fail_ret) \
+    for (int ty = 0; ty < 3; ty++) { \
+        int cnt = n_[3 * (f) + ty]; \
+        if (cnt && (s = get_typed(version[f], get[3 * (f) + ty], comp[f], ty, vr, cnt, y)) > 1) \
+            FAIL(f, ty == 0 ? 0 : 2 + ty, s, fail_ret); \
+        vr += cnt; y += cnt; \
+    }
 
 /* fmi3DoStep t -> t + h, completing early returns from lastSuccessfulTime; *term set (with the
  * time it stopped at) when the FMU asks to terminate. */
@@ -65,13 +91,19 @@ typedef int (*bool_status_t)(void *, int, int *);
 typedef int (*real_status_t)(void *, int, double *);
 
 #define FAIL(f_, fn_, s_, ret_) { *fail_fmu = f_; *fail_fn = fn_; *fail_status = s_; STEP_release(mem); return ret_; }
+#define ME_FAIL(f_, ret_) { *fail_time = me[f_]->t_inst; FAIL(f_, 10 + me[f_]->fail_fn, me[f_]->fail_status, ret_) }
 
 /* Jacobi loop over n steps; returns the number of rows written (n + 1 when done). Per FMU f:
- * n_pre[f] outputs without feedthrough (read first), n_in[f] inputs, n_post[f] feedthrough
- * outputs (read after the inputs are set). On an FMI error, *fail_fmu / *fail_fn (0 get,
- * 1 set, 2 doStep) / *fail_status name it; a non-finite value stops after its row. A doStep
- * returning Discard or Error with fmi2Terminated true ends the run: the next row is written
- * (the FMU where it stopped), *term_fmu names the FMU and *term_time its fmi2LastSuccessfulTime. */
+ * n_pre[3f + type] outputs without feedthrough (read first), n_in[f] inputs (model exchange: the
+ * continuous ones), n_din[f] discrete Real inputs of a model-exchange FMU (me[f] its engine
+ * state; set in an input event when they changed from din_last; reread[f]: read its
+ * no-feedthrough outputs again after such an event), n_post[3f + type] feedthrough outputs
+ * (read after the inputs are set). On an FMI error, *fail_fmu / *fail_fn (0 get Real, 1 set,
+ * 2 doStep, 3 get Integer, 4 get Boolean, 10 + i the engine's function i) / *fail_status name it;
+ * a non-finite value stops after its row. An FMU that ends the simulation (a CS doStep returning
+ * Discard or Error with fmi2Terminated true, FMI 3 terminateSimulation, a model-exchange
+ * termination request) ends the run: the next row is written, *term_fmu names the FMU and
+ * *term_time is the time it stopped at. */
 static int terminated(void *comp, void *bool_status, void *real_status, double *t_last) {
     int flag = 0;
     if (((bool_status_t)bool_status)(comp, 3, &flag) > 1 || !flag) return 0;   /* fmi2Terminated */
@@ -80,49 +112,67 @@ static int terminated(void *comp, void *bool_status, void *real_status, double *
 }
 
 int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp, void **get, void **set,
-             void **step, void **bool_status, void **real_status, int *term_fmu, double *term_time,
-             const int *n_pre, const unsigned *pre_vr, const int *n_in, const unsigned *in_vr,
-             const int *n_post, const unsigned *post_vr, const int *in_src, int nu, const int *u_src,
-             int nc, double *carry, const double *p, double *rows, int *fail_fmu, int *fail_fn,
-             int *fail_status) {
+             void **step, void **bool_status, void **real_status, me_t **me, const int *reread,
+             int *term_fmu, double *term_time, const int *n_pre, const unsigned *pre_vr, const int *n_in,
+             const unsigned *in_vr, const int *n_din, const unsigned *din_vr, const int *din_src,
+             double *din_last, const int *n_post, const unsigned *post_vr, const int *in_src, int nu,
+             const int *u_src, int nc, double *carry, const double *p, double *rows, int *fail_fmu,
+             int *fail_fn, int *fail_status, double *fail_time) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
     casadi_real *res[sz_res > 2 ? sz_res : 2];
     casadi_int iw[sz_iw + 1];
     casadi_real w[sz_w + 1];
-    int npre = 0, nin = 0, npost = 0;
-    for (int f = 0; f < nf; f++) { npre += n_pre[f]; nin += n_in[f]; npost += n_post[f]; }
+    int npre = 0, nin = 0, npost = 0, ndin = 0;
+    for (int f = 0; f < nf; f++) {
+        nin += n_in[f];
+        ndin += n_din[f];
+        for (int ty = 0; ty < 3; ty++) { npre += n_pre[3 * f + ty]; npost += n_post[3 * f + ty]; }
+    }
     int nrow = npre + npost + NROW;
-    double u[nu + 1], t, carry_next[nc + 1], in_val[nin + 1];
+    double u[nu + 1], t, carry_next[nc + 1], in_val[nin + 1], din_val[ndin + 1];
     int mem = STEP_checkout(), s;
     for (int k = 0; k <= n; k++) {
         double *row = rows + (size_t)k * nrow, *y = row;
         const unsigned *vr = pre_vr;
         t = t0 + k * h;
-        for (int f = 0; f < nf; f++) {
-            if (n_pre[f] && (s = GET(f, vr, n_pre[f], y)) > 1) FAIL(f, 0, s, k);
-            vr += n_pre[f];
-            y += n_pre[f];
-        }
+        for (int f = 0; f < nf; f++) GET_ALL(f, n_pre, vr, y, k)
         for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
         arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
         res[0] = carry_next; res[1] = row + npre + npost;
         STEP(arg, res, iw, w, mem);
         for (int j = 0; j < nin; j++) in_val[j] = row[in_src[j]];
-        const unsigned *ivr = in_vr, *ovr = post_vr;
-        const double *iv = in_val;
+        for (int j = 0; j < ndin; j++) din_val[j] = row[din_src[j]];
+        const unsigned *ivr = in_vr, *ovr = post_vr, *dvr = din_vr, *pvr = pre_vr;
+        const double *iv = in_val, *dv = din_val;
+        double *dlast = din_last, *ypre = row;
         y = row + npre;
         for (int f = 0; f < nf; f++) {
             if (n_in[f] && (s = SET(f, ivr, n_in[f], iv)) > 1) FAIL(f, 1, s, k);
-            if (n_post[f] && (s = GET(f, ovr, n_post[f], y)) > 1) FAIL(f, 0, s, k);
-            ivr += n_in[f]; iv += n_in[f]; ovr += n_post[f]; y += n_post[f];
+            int changed = 0;
+            for (int j = 0; j < n_din[f]; j++) changed |= dv[j] != dlast[j];
+            if (changed) {
+                if (me_input_event(me[f], EV_INPUT, dvr, n_din[f], dv)) ME_FAIL(f, k);
+                for (int j = 0; j < n_din[f]; j++) dlast[j] = dv[j];
+                if (reread[f]) {
+                    const unsigned *rvr = pvr;
+                    double *ry = ypre;
+                    GET_ALL(f, n_pre, rvr, ry, k)
+                }
+            }
+            for (int ty = 0; ty < 3; ty++) { pvr += n_pre[3 * f + ty]; ypre += n_pre[3 * f + ty]; }
+            GET_ALL(f, n_post, ovr, y, k)
+            ivr += n_in[f]; iv += n_in[f]; dvr += n_din[f]; dv += n_din[f]; dlast += n_din[f];
         }
         for (int j = 0; j < nrow; j++)
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
         if (k == n || *term_fmu >= 0) { STEP_release(mem); return k + 1; }
         for (int f = 0; f < nf; f++) {
-            if (version[f] == 3) {
+            if (me[f]) {
+                if (!me[f]->terminated && me_advance(me[f], t, h)) ME_FAIL(f, k + 1);
+                if (me[f]->terminated && *term_fmu < 0) { *term_fmu = f; *term_time = me[f]->t; }
+            } else if (version[f] == 3) {
                 int term = 0;
                 double t_last = t;
                 if ((s = do_step3(step[f], comp[f], t, h, &term, &t_last)) > 1) FAIL(f, 2, s, k + 1);
@@ -143,9 +193,40 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
 """
 
 
-# per FMI version: get, set, doStep, and FMI 2's status functions read when doStep fails
-_FUNCTIONS = {2: ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2GetBooleanStatus", "fmi2GetRealStatus"),
-              3: ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", None, None)}
+# per FMI version: the functions of the loop's fail codes 0 to 4 (get Real, set, doStep, get
+# Integer, get Boolean); FMI 2's status functions read when doStep fails
+_FUNCTIONS = {2: ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2GetInteger", "fmi2GetBoolean"),
+              3: ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", "fmi3GetInt32", "fmi3GetBoolean")}
+_STATUS_FUNCTIONS = {2: ("fmi2GetBooleanStatus", "fmi2GetRealStatus"), 3: (None, None)}
+_OUTPUT_TYPES = {"Real": 0, "Float64": 0, "Integer": 1, "Int32": 1, "Boolean": 2}  # get_typed's type codes
+_GETTERS = {2: ("fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean"), 3: ("fmi3GetFloat64", "fmi3GetInt32", "fmi3GetBoolean")}
+
+
+_MAX_LOOP_EVENTS = 1_000_000  # model-exchange events recorded per FMU in one run (more are counted)
+
+
+def _connected_inputs(system: Any, b: FMUBlock) -> list[str]:
+    return [i for i in b.inputs if (b.name, i) in system.sources]
+
+
+def _fed(system: Any, b: FMUBlock) -> set[str]:
+    """Outputs of ``b`` with direct feedthrough from a connected input (read after the inputs are set)."""
+    connected = set(_connected_inputs(system, b))
+    return {o for o, deps in b.feedthrough.items() if deps & connected}
+
+
+def _input_event_order(system: Any, b: FMUBlock) -> bool | None:
+    """For a model-exchange FMU with connected discrete inputs: True when the Python master's first
+    evaluation of ``b`` comes after every one of their sources (it reads all outputs after the
+    input event, so the compiled loop reads them again after it), False when before all of them (or
+    there are none), None when in between (the compiled loop does not mirror that)."""
+    discrete = [i for i in _connected_inputs(system, b) if b.fmi_kind == "me" and i in b._discrete]
+    if not discrete:
+        return False
+    call_of = {node: k for k, call in enumerate(system.calls) for node in call.nodes}
+    first = min(k for k, call in enumerate(system.calls) if b.name in call.blocks)
+    after = {call_of[system.sources[(b.name, i)]] < first for i in discrete}
+    return after.pop() if len(after) == 1 else None
 
 
 def fmu_loop_unsupported(system: Any) -> str | None:
@@ -156,15 +237,24 @@ def fmu_loop_unsupported(system: Any) -> str | None:
     if not fmus:
         return "the system has no FMU block (use the compiled native path)"
     for b in fmus:
-        if not isinstance(b, FMUBlock) or b.fmi_kind != "cs":
-            return f"block {b.name!r} is not a co-simulation FMU block"
+        if not isinstance(b, FMUBlock):
+            return f"block {b.name!r} is neither native nor an FMU block"
+        if b.fmi_kind == "me" and b.integrator != "rk4":
+            return (f"model-exchange FMU block {b.name!r} integrates with {b.integrator!r} "
+                    "(the compiled loop integrates with RK4)")
         used = {o for (blk, o) in system.sources.values() if blk == b.name}
-        fed = sorted(o for o, deps in b.feedthrough.items() if deps and o in used)
+        fed = sorted(_fed(system, b) & used)
         if fed:
             return f"FMU block {b.name!r} has connected direct-feedthrough output(s) {', '.join(fed)}"
-        if any(p not in b.variables or b.variables[p].type not in ("Real", "Float64") or b.variables[p].shape
-               for p in (*b.inputs, *b.outputs)):
-            return f"FMU block {b.name!r} has ports other than scalar Real (Float64) ones"
+        if any(o not in b.variables or b.variables[o].type not in _OUTPUT_TYPES for o in b.outputs):
+            return f"FMU block {b.name!r} has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"
+        if any(i not in b.variables or b.variables[i].type not in ("Real", "Float64")
+               for i in _connected_inputs(system, b)):
+            return f"FMU block {b.name!r} has connected inputs other than scalar Real (Float64) ones"
+        order = _input_event_order(system, b)
+        if order is None or (order and used):
+            return (f"model-exchange FMU block {b.name!r}: its discrete inputs' sources and the outputs other "
+                    "blocks read are evaluated around its input events in an order the compiled loop does not mirror")
     return None
 
 
@@ -209,67 +299,115 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
     fun = step.function
     cg = ca.CodeGenerator("fmu_loop_step.c", {"with_header": False})
     cg.add(fun)
-    with tempfile.TemporaryDirectory() as tmp:
-        code = Path(cg.generate(tmp + os.sep)).read_text()
+    code = cg.dump()  # the generated C as a string (no header comment), without a temporary folder
     nrow = fun.size1_out(1)
-    code += _DRIVER.replace("STEP", fun.name()).replace("NROW", str(nrow))
+    code += ENGINE_SOURCE.read_text() + _DRIVER.replace("STEP", fun.name()).replace("NROW", str(nrow))
     driver = _library(code).fmu_loop
     driver.restype = c_int
 
-    # row layout: [FMU outputs without feedthrough, FMU feedthrough outputs, native outputs, native states]
-    pre = [[o for o in b.outputs if not b.feedthrough[o]] for b in fmus]
-    post = [[o for o in b.outputs if b.feedthrough[o]] for b in fmus]
-    cols = ([f"{b.name}.{o}" for b, names in zip(fmus, pre) for o in names]
-            + [f"{b.name}.{o}" for b, names in zip(fmus, post) for o in names]
+    # row layout: [FMU outputs without feedthrough, FMU feedthrough outputs, native outputs, native
+    # states]; each FMU's outputs grouped by type (Real, Integer, Boolean)
+    def typed(b: FMUBlock, names: list[str]) -> list[list[str]]:
+        return [[o for o in names if _OUTPUT_TYPES[b.variables[o].type] == ty] for ty in range(3)]
+
+    fed_outputs = [_fed(system, b) for b in fmus]
+    pre = [g for b, fed in zip(fmus, fed_outputs) for g in typed(b, [o for o in b.outputs if o not in fed])]
+    post = [g for b, fed in zip(fmus, fed_outputs) for g in typed(b, [o for o in b.outputs if o in fed])]
+    owner = [b for b in fmus for _ in range(3)]
+    cols = ([f"{b.name}.{o}" for b, names in zip(owner, pre) for o in names]
+            + [f"{b.name}.{o}" for b, names in zip(owner, post) for o in names]
             + list(sub.outputs) + list(step.sym.states))
     index = {c: i for i, c in enumerate(cols)}
-    in_names = [[i for i in b.inputs if (b.name, i) in system.sources] for b in fmus]
-    in_src = [index[".".join(system.sources[(b.name, i)])] for b, names in zip(fmus, in_names) for i in names]
+    connected = [_connected_inputs(system, b) for b in fmus]
+    in_names = [[i for i in names if b.fmi_kind == "cs" or i not in b._discrete] for b, names in zip(fmus, connected)]
+    din_names = [[i for i in names if b.fmi_kind == "me" and i in b._discrete] for b, names in zip(fmus, connected)]
+
+    def src(names: list[list[str]]) -> Any:
+        return _ints([index[".".join(system.sources[(b.name, i)])] for b, g in zip(fmus, names) for i in g])
+
     u_src = [index[".".join(system.sources[tuple(e.split(".", 1))])] for e in sub.inputs]
 
-    def vrs(groups: list[list[str]]) -> tuple[Any, Any]:
+    def vrs(groups: list[list[str]], blocks: list[FMUBlock] = fmus) -> tuple[Any, Any]:
         return (_ints([len(g) for g in groups]),
-                _ints([b.variables[v].valueReference for b, g in zip(fmus, groups) for v in g], c_uint))
+                _ints([b.variables[v].valueReference for b, g in zip(blocks, groups) for v in g], c_uint))
 
     messages: list[LogMessage] = []
     info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
                    tolerance=settings.rtol, log=messages.append)
     runs: list[Any] = []
     failure = None
+    n = settings.steps
     try:
         for b in fmus:
             runs.append(b.initialize(info))
-        n = settings.steps
+        engines = [r.me for r in runs if r.me is not None]
+        if any(me.native is None for me in engines):
+            raise LoopCompileError("the model-exchange engine (cosim/blocks/me_engine.c) could not be compiled")
+        for me in engines:
+            me.reserve_events(min(4 * n + 1024, _MAX_LOOP_EVENTS))
         rows = np.empty((n + 1, len(cols)))
         carry = np.concatenate([step.sym.x0, step.sym.d0]).astype(float)
         fail = [c_int(-1), c_int(-1), c_int(0)]
+        fail_time = c_double(0.0)
         dbl = POINTER(c_double)
         versions = [r.instance.version for r in runs]
-        ptrs = [[ctypes.cast(getattr(r.instance.fmu.dll, _FUNCTIONS[r.instance.version][i]), c_void_p).value
-                 if _FUNCTIONS[r.instance.version][i] else None for r in runs] for i in range(5)]
+
+        def pointers(names: list[str | None], insts: list[Any]) -> Any:
+            return (c_void_p * max(len(insts), 1))(*[ctypes.cast(getattr(i.fmu.dll, f), c_void_p).value if f else None
+                                                     for f, i in zip(names, insts)])
+
+        insts = [r.instance for r in runs]
+        getters = pointers([_GETTERS[i.version][ty] for i in insts for ty in range(3)], [i for i in insts for _ in range(3)])
+        setters = pointers([_FUNCTIONS[i.version][1] for i in insts], insts)
+        steppers = pointers([None if i.kind == "me" else _FUNCTIONS[i.version][2] for i in insts], insts)
+        status = [pointers([_STATUS_FUNCTIONS[i.version][j] for i in insts], insts) for j in range(2)]
+        states = [r.me.push() if r.me is not None else None for r in runs]
+        me_ptrs = (POINTER(MEState) * len(runs))(*[ctypes.pointer(st) if st is not None else POINTER(MEState)()
+                                                     for st in states])
+        din_last = np.array([v for r, b, names in zip(runs, fmus, din_names) for v in _last_discrete(r, b, names)],
+                            dtype=float)
         term_fmu, term_time = c_int(-1), c_double(0.0)
         done = driver(
             c_int(n), c_double(settings.start_time), c_double(settings.step), c_int(len(fmus)), _ints(versions),
-            (c_void_p * len(runs))(*[r.instance.c for r in runs]), *[(c_void_p * len(runs))(*p) for p in ptrs],
-            ctypes.byref(term_fmu), ctypes.byref(term_time),
-            *vrs(pre), *vrs(in_names), *vrs(post), _ints(in_src), c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
+            (c_void_p * len(runs))(*[i.c for i in insts]), getters, setters, steppers, *status, me_ptrs,
+            _ints([int(bool(_input_event_order(system, b))) for b in fmus]), ctypes.byref(term_fmu), ctypes.byref(term_time),
+            *vrs(pre, owner), *vrs(in_names), *vrs(din_names), src(din_names),
+            din_last.ctypes.data_as(dbl) if din_last.size else (c_double * 1)(), *vrs(post, owner), src(in_names),
+            c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
-            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail])
+            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time))
+        for r in runs:
+            if r.me is not None:
+                r.me.pull()
         if fail[0].value >= 0:
-            inst = runs[fail[0].value].instance
-            fn = _FUNCTIONS[inst.version][fail[1].value]
-            t_fail = settings.start_time + (done - (1 if fail[1].value == 2 else 0)) * settings.step
-            err = FMUError(inst.block, fn, fail[2].value, t_fail, inst.last_error)
-            failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
+            inst = insts[fail[0].value]
+            code = fail[1].value
+            if code >= 10:
+                err = FMUError(inst.block, ENGINE_FUNCTIONS[inst.version][code - 10], fail[2].value, fail_time.value,
+                               inst.last_error)
+                failure = f"{err} (the run stopped; rows before t={fail_time.value:.10g} are kept)"
+            else:
+                t_fail = settings.start_time + (done - (1 if code == 2 else 0)) * settings.step
+                err = FMUError(inst.block, _FUNCTIONS[inst.version][code], fail[2].value, t_fail, inst.last_error)
+                failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
+        events = {b.name: list(r.me.events) for b, r in zip(fmus, runs) if r.me is not None}
     finally:
         for b, r in zip(fmus, runs):
             b.terminate(r)
     ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
-    return _result(system, cols, rows[:done], settings, messages, failure, ended)
+    types = {f"{b.name}.{o}": b.variables[o].type for b in fmus for o in b.outputs}
+    return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events)
+
+
+def _last_discrete(run: Any, block: FMUBlock, names: list[str]) -> list[float]:
+    """The values the discrete inputs ``names`` were last set to (at initialization)."""
+    last = dict(zip([n for g in run.discrete for n in g.names], run.last_discrete or ()))
+    return [float(last[n]) for n in names]
 
 
 def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messages: list[LogMessage],
-            failure: str | None = None, ended: tuple[str, float] | None = None) -> Result:
+            failure: str | None = None, ended: tuple[str, float] | None = None,
+            types: dict[str, str] | None = None, events: dict[str, list] | None = None) -> Result:
     """The Result in the master's column order, cut before the first non-finite or out-of-bound value;
     ``failure`` (an FMI call that failed after the last row) is the stop reason otherwise; ``ended``:
     ``(block, time)`` of an FMU that ended the simulation (its last row is at that time)."""
@@ -299,8 +437,13 @@ def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messa
         stopped = failure
         messages.append(LogMessage(float(times[-1]) if len(times) else settings.start_time,
                                    failure.split("'")[1], "error", failure))
+    for c, type_ in (types or {}).items():  # Integer and Boolean outputs were carried as doubles
+        if type_ in ("Integer", "Int32"):
+            frame[c] = frame[c].astype(np.int64)
+        elif type_ == "Boolean":
+            frame[c] = frame[c].astype(bool)
     frame.insert(0, "time", times)
-    return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)})
+    return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)}, events or {})
 
 
 __all__ = ["LoopCompileError", "fmu_loop_unsupported", "run_fmu_loop"]

@@ -12,7 +12,11 @@ integration where it asked: :attr:`MEIntegrator.terminated` is then True and ``t
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+from ctypes import POINTER, c_double, c_int, c_void_p
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -22,49 +26,49 @@ from cosim.blocks.fmu_api import Instance, pointer
 
 INTEGRATORS = {"rk4": None, "solve_ivp": "RK45", "bdf": "BDF", "radau": "Radau"}  # name -> scipy method
 
-# One RK4 step in C (one ctypes call instead of twelve): the same arithmetic as MEIntegrator._rk4.
-_RK4_C = r"""
-#include <stddef.h>
-typedef int (*set_time_t)(void *, double);
-typedef int (*set_x_t)(void *, const double *, size_t);
-typedef int (*get_dx_t)(void *, double *, size_t);
-/* x1 = RK4 step of the FMU's derivatives from (t, x0) over h; w: 5*nx doubles. Returns 0, or
- * (index of the failing function << 8) | its status (0 setTime, 1 setContinuousStates, 2 derivatives). */
-int me_rk4(void *c, void *st, void *sx, void *gd, int nx, double t, double h, const double *x0, double *x1,
-           double *w) {
-    double *k1 = w, *k2 = w + nx, *k3 = w + 2 * nx, *k4 = w + 3 * nx, *xt = w + 4 * nx;
-    int s, j;
-#define CALL(i, e) if ((s = (e)) > 1) return (i << 8) | s;
-    CALL(0, ((set_time_t)st)(c, t)) CALL(1, ((set_x_t)sx)(c, x0, nx)) CALL(2, ((get_dx_t)gd)(c, k1, nx))
-    for (j = 0; j < nx; j++) xt[j] = x0[j] + h / 2 * k1[j];
-    CALL(0, ((set_time_t)st)(c, t + h / 2)) CALL(1, ((set_x_t)sx)(c, xt, nx)) CALL(2, ((get_dx_t)gd)(c, k2, nx))
-    for (j = 0; j < nx; j++) xt[j] = x0[j] + h / 2 * k2[j];
-    CALL(1, ((set_x_t)sx)(c, xt, nx)) CALL(2, ((get_dx_t)gd)(c, k3, nx))
-    for (j = 0; j < nx; j++) xt[j] = x0[j] + h * k3[j];
-    CALL(0, ((set_time_t)st)(c, t + h)) CALL(1, ((set_x_t)sx)(c, xt, nx)) CALL(2, ((get_dx_t)gd)(c, k4, nx))
-    for (j = 0; j < nx; j++) x1[j] = x0[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
-    return 0;
-}
-"""
-_RK4_FUNCTIONS = {2: ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives"),
-                  3: ("fmi3SetTime", "fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives")}
-_RK4_LIB: list[Any] = []  # the compiled me_rk4 (None when no compiler), loaded once per process
+# The same integration in C (cosim/blocks/me_engine.c), one call per communication step
+ENGINE_SOURCE = Path(__file__).with_name("me_engine.c")
+EVENT_KINDS = (None, "time", "state", "step", "input", "parameter")  # me_engine.c's EV_* codes
+# me_engine.c's ME_* function indices -> FMI 2 / FMI 3 function names
+ENGINE_FUNCTIONS = {
+    2: ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates", "fmi2GetDerivatives",
+        "fmi2GetEventIndicators", "fmi2EnterEventMode", "fmi2EnterContinuousTimeMode", "fmi2NewDiscreteStates",
+        "fmi2CompletedIntegratorStep", "fmi2SetReal"),
+    3: ("fmi3SetTime", "fmi3SetContinuousStates", "fmi3GetContinuousStates", "fmi3GetContinuousStateDerivatives",
+        "fmi3GetEventIndicators", "fmi3EnterEventMode", "fmi3EnterContinuousTimeMode", "fmi3UpdateDiscreteStates",
+        "fmi3CompletedIntegratorStep", "fmi3SetFloat64")}
+_EVENT_BUFFER = 4096  # events recorded per engine call (more are counted in MEIntegrator.dropped_events)
 
 
-def _compiled_rk4() -> Any:
-    if not _RK4_LIB:
-        from ctypes import POINTER, c_double, c_int, c_void_p
+class MEState(ctypes.Structure):
+    """me_engine.c's ``me_t``: one instance's integration state, shared with the C engine."""
 
+    _fields_ = [("c", c_void_p), ("fn", c_void_p * len(ENGINE_FUNCTIONS[2])),
+                *[(n, c_int) for n in ("version", "nx", "nz", "call_completed", "substeps", "no_set_prior",
+                                        "terminated", "next_defined", "n_events", "max_events", "fail_fn",
+                                        "fail_status")],
+                *[(n, c_double) for n in ("max_step", "event_tol", "t", "next_event", "t_inst")],
+                ("x", POINTER(c_double)), ("z", POINTER(c_double)), ("work", POINTER(c_double)),
+                ("event_t", POINTER(c_double)), ("event_kind", POINTER(c_int))]
+
+
+_ENGINE: dict[str, Any] = {}  # $CC -> the compiled engine (None when it cannot be compiled), once per process
+
+
+def engine() -> Any:
+    """The compiled me_engine.c (``me_advance``, ``me_input_event``), or None without a C compiler."""
+    cc = os.environ.get("CC", "cc")
+    if cc not in _ENGINE:
         from cosim.blocks.fmu_loop import LoopCompileError, _library
 
         try:
-            fn = _library(_RK4_C, "fmu_me_rk4").me_rk4
-            fn.argtypes = [c_void_p] * 4 + [c_int, c_double, c_double] + [POINTER(c_double)] * 3
-            fn.restype = c_int
-            _RK4_LIB.append(fn)
+            lib = _library(ENGINE_SOURCE.read_text(), "fmu_me_engine")
+            lib.me_advance.argtypes = [POINTER(MEState), c_double, c_double]
+            lib.me_advance.restype = c_int
+            _ENGINE[cc] = lib
         except LoopCompileError:
-            _RK4_LIB.append(None)
-    return _RK4_LIB[0]
+            _ENGINE[cc] = None
+    return _ENGINE[cc]
 
 
 class MEIntegrator:
@@ -85,19 +89,59 @@ class MEIntegrator:
         self._xp, self._dxp, self._ztp = pointer(self.x), pointer(self.dx), pointer(self._zt)
         self._xt = np.zeros(self.nx)
         self._xtp = pointer(self._xt)
-        self._crk4 = _compiled_rk4()
-        if self._crk4 is not None:
-            import ctypes
-
-            self._fn = [ctypes.cast(getattr(inst.fmu.dll, f), ctypes.c_void_p).value
-                        for f in _RK4_FUNCTIONS[inst.version]]
-            self._x0, self._x1, self._work = np.zeros(self.nx), np.zeros(self.nx), np.zeros(5 * self.nx + 1)
-            self._x0p, self._x1p, self._workp = pointer(self._x0), pointer(self._x1), pointer(self._work)
         self.t = t0
         self.next_event: float | None = None
         self.events: list[tuple[float, str]] = []
+        self.dropped_events = 0  # events beyond the engine's per-call buffer (counted, not recorded)
         self.terminated = False
+        self.native: MEState | None = None  # the C engine's state (RK4 with a C compiler)
+        lib = engine() if block.integrator == "rk4" else None
+        if lib is not None:
+            self._advance = lib.me_advance
+            self._attach_engine(block, inst)
         self._event_iteration(first=True)
+
+    def _attach_engine(self, block: Any, inst: Instance) -> None:
+        """Set up :attr:`native` (the arrays it points into live on this object)."""
+        st = MEState()
+        st.c = inst.c
+        for i, name in enumerate(ENGINE_FUNCTIONS[inst.version]):
+            st.fn[i] = ctypes.cast(getattr(inst.fmu.dll, name), c_void_p).value
+        st.version, st.nx, st.nz, st.call_completed = inst.version, self.nx, self.nz, int(bool(self.call_completed))
+        st.substeps, st.max_step, st.event_tol = block.substeps, block.max_step or 0.0, block.event_tolerance
+        self._work = np.zeros(9 * self.nx + 4 * self.nz + 1)
+        st.x, st.z, st.work = self._xp, pointer(self.z), pointer(self._work)
+        st.t_inst = inst.time
+        self.native = st
+        self.reserve_events(_EVENT_BUFFER)
+        inst.clock = st  # the instance's time (in log messages) follows the engine's setTime calls
+
+    def reserve_events(self, n: int) -> None:
+        """Room for ``n`` events per engine call (the compiled loop makes one call per run)."""
+        st = self.native
+        self._event_t, self._event_kind = np.zeros(n), np.zeros(n, dtype=np.intc)
+        st.event_t, st.event_kind = pointer(self._event_t), self._event_kind.ctypes.data_as(POINTER(c_int))
+        st.max_events = n
+
+    def push(self) -> MEState:
+        """Copy the integration state into :attr:`native` (x and z are shared arrays)."""
+        st = self.native
+        st.t, st.terminated, st.no_set_prior = self.t, self.terminated, self.inst.no_set_prior
+        st.next_defined, st.next_event = self.next_event is not None, self.next_event or 0.0
+        st.n_events = 0
+        return st
+
+    def pull(self, status: int = 0) -> None:
+        """Copy :attr:`native`'s state and events back; raise FMUError when the engine failed."""
+        st = self.native
+        self.t, self.terminated = st.t, bool(st.terminated)
+        self.next_event = st.next_event if st.next_defined else None
+        n = min(st.n_events, st.max_events)
+        self.events += [(float(t), EVENT_KINDS[k]) for t, k in zip(self._event_t[:n], self._event_kind[:n])]
+        self.dropped_events += st.n_events - n
+        st.n_events = 0
+        if status:
+            self.inst.check(ENGINE_FUNCTIONS[self.inst.version][st.fail_fn], st.fail_status)
 
     # -- FMU evaluations ----------------------------------------------------------------
     def _f(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -115,13 +159,6 @@ class MEIntegrator:
         return self._zt.copy()
 
     def _rk4(self, t: float, x: np.ndarray, h: float) -> np.ndarray:
-        if self._crk4 is not None:
-            self._x0[:] = x
-            status = self._crk4(self.inst.c, *self._fn, self.nx, t, h, self._x0p, self._x1p, self._workp)
-            self.inst.time = t + h
-            if status:
-                self.inst.check(_RK4_FUNCTIONS[self.inst.version][status >> 8], status & 0xFF)
-            return self._x1.copy()
         k1 = self._f(t, x)
         k2 = self._f(t + h / 2, x + h / 2 * k1)
         k3 = self._f(t + h / 2, x + h / 2 * k2)
@@ -131,6 +168,9 @@ class MEIntegrator:
     # -- stepping -----------------------------------------------------------------------
     def advance(self, t: float, h: float) -> None:
         """Integrate from ``t`` (the instance's time) to ``t + h`` with the inputs already set."""
+        if self.native is not None:
+            self.pull(self._advance(ctypes.byref(self.push()), t, h))
+            return
         b = self.block
         n = b.substeps if b.max_step is None else max(b.substeps, math.ceil(h / b.max_step - 1e-9))
         t_end = t + h

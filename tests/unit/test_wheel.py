@@ -39,7 +39,7 @@ def test_the_wheel_ships_studies_fields_examples_and_markers(installed):
     shipped = {f"cosim/studies/{p.relative_to(ROOT / 'studies').as_posix()}" for p in (ROOT / "studies").rglob("*")
                if p.is_file()}
     assert shipped and shipped <= names, sorted(shipped - names)
-    assert {"cosim/py.typed", "cosim/__main__.py", "hpf_models/__init__.py"} <= names
+    assert {"cosim/py.typed", "cosim/__main__.py", "hpf_models/__init__.py", "cosim/blocks/me_engine.c"} <= names
     assert not [n for n in names if n.startswith(("models/", "tests/"))]
 
 

@@ -10,7 +10,7 @@ from cosim.blocks.field_block import FieldBlock
 from cosim.blocks.fmu_block import FMUBlock, FMUError
 from cosim.blocks.fmu_loop import fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.model_block import ModelBlock
-from cosim.blocks.signals import Constant, Gain
+from cosim.blocks.signals import Constant, Gain, TimeTable
 from cosim.simulate import Settings, simulate
 from cosim.system import System
 
@@ -111,13 +111,23 @@ def test_non_finite_value_stops_like_the_python_master(fmus):
 
 
 @pytest.mark.parametrize("make, reason", [
-    (lambda f: System("s", [FMUBlock("ball", f["bouncing_ball"]), Gain("g", 1.0)], [("ball.h", "g.u")]),
-     "'ball' is not a co-simulation FMU block"),
+    (lambda f: System("s", [FMUBlock("ball", f["bouncing_ball"], integrator="bdf"), Gain("g", 1.0)],
+                      [("ball.h", "g.u")]),
+     "model-exchange FMU block 'ball' integrates with 'bdf' (the compiled loop integrates with RK4)"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"])], inputs=["ft.u1"]), "external inputs"),
-    (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0)], [("ft.y", "g.u")]),
+    (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0), Constant("c", {"v": 1.0})],
+                      [("ft.y", "g.u"), ("c.v", "ft.u1")]),
      "'ft' has connected direct-feedthrough output(s) y"),
-    (lambda f: System("s", [FMUBlock("dq", f["dahlquist"])]), "'dq' has ports other than scalar Real (Float64) ones"),
-    (lambda f: System("s", [FMUBlock("t", f["types3"])]), "'t' has ports other than scalar Real (Float64) ones"),
+    (lambda f: System("s", [FMUBlock("dq", f["dahlquist"])]),
+     "'dq' has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"),
+    (lambda f: System("s", [FMUBlock("t", f["types3"])]),
+     "'t' has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"),
+    (lambda f: System("s", [FMUBlock("a", f["sampler"]), FMUBlock("b", f["sampler"])], [("a.events", "b.n")]),
+     "'b' has connected inputs other than scalar Real (Float64) ones"),
+    (lambda f: System("s", [TimeTable("u", {"time": [0.0, 1.0], "g": [1.0, 2.0]}, interpolation="previous"),
+                            FMUBlock("s", f["sampler"]), Gain("k", 1.0)], [("u.g", "s.g"), ("s.x", "k.u")]),
+     "model-exchange FMU block 's': its discrete inputs' sources and the outputs other blocks read are evaluated "
+     "around its input events"),
 ])
 def test_unsupported_systems_say_why(fmus, make, reason):
     system = make(fmus)
