@@ -169,21 +169,33 @@ def solve_linear(problem: GridProblem, backend: str = "auto", tol: float = 1e-8,
 
 
 PIECE_DIRECT = 4096  # sub-domains of the rescaled solve up to this many free cells are factorized (exact, cheaper)
+PIECE_TOL = 1e-14  # multigrid sub-domain solves run to about the roundoff floor: more orders per stage
+
+
+def resolved_level(tol: float) -> float:
+    """The level (relative to the largest Dirichlet datum, 1) below which a multigrid solve to ``tol``
+    leaves U's relative error above about 1e-4 / 1e4: measured against sparse LU on the cluttered
+    1024^2 map, relative error 1e-4 is reached at U = 1.2e-5 for tol 1e-8, 2.8e-12 for tol 1e-14;
+    this bound (0.2 tol + 3e-16) is above both measured levels / 1e4."""
+    return 0.2 * tol + 3e-16
 
 
 def piece_solver(backend: str, tol: float):
     """The sub-domain solver of :func:`cosim.fields.rescaled.solve_log_u`: ``(u, info, resolved level)``.
 
-    A direct solve is componentwise accurate (level 0); multigrid resolves U down to about
-    ``1e-3 tol`` of its largest Dirichlet datum, which the rescaled solve keeps at 1.
+    A direct solve is componentwise accurate (level 0); multigrid runs to ``min(tol, PIECE_TOL)``
+    and resolves U down to :func:`resolved_level` of its largest Dirichlet datum, which the
+    rescaled solve keeps at 1.
     """
+    tol = min(tol, PIECE_TOL)
+
     def solve_piece(p: GridProblem):
         n = int((~p.fixed).sum())
         if backend == "direct" or n <= PIECE_DIRECT or (backend == "auto" and n <= DIRECT_LIMIT):
             u, info = solve_linear(p, "direct", tol)
             return u, info, 0.0
         u, info = solve_multigrid(p, tol=tol)
-        return u, info, 1e-3 * tol
+        return u, info, resolved_level(tol)
     return solve_piece
 
 

@@ -48,7 +48,9 @@ def test_rescaled_multigrid_reproduces_the_lu_solution_on_the_maze(studies, monk
     assert mg.info.method == "rescaled gmg-pcg" and "rescaled stages" in mg.info.note
     assert mg.info.solves > 10 and mg.info.iterations <= 12 * mg.info.solves
     err = np.abs(mg.log_u[free] - lu.log_u[free])
-    assert err.max() < 5e-3  # measured 1.8e-3 over a range of 258 in log U (stages add ~1e-4 each)
+    # measured 6.6e-7 over a range of 258 in log U (1.8e-3 when the pieces stopped at tol 1e-8 and
+    # accepted U down to 1e-7, where their relative error was up to 1e-2)
+    assert err.max() < 5e-6
     assert ascent_reaches_target(ws, mg.log_u)
 
 
