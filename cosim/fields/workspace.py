@@ -49,6 +49,9 @@ class Rectangle(_Strict):
             raise ValueError(f"rectangle max {self.max} must exceed min {self.min} in x and y")
         return self
 
+    def bounds(self) -> tuple[float, float, float, float]:
+        return self.min[0], self.max[0], self.min[1], self.max[1]
+
     def contains(self, p: np.ndarray) -> np.ndarray:
         return (p[:, 0] >= self.min[0]) & (p[:, 0] <= self.max[0]) & (p[:, 1] >= self.min[1]) & (p[:, 1] <= self.max[1])
 
@@ -58,6 +61,10 @@ class Circle(_Strict):
     center: Point
     radius: float = PydField(gt=0)
 
+    def bounds(self) -> tuple[float, float, float, float]:
+        (x, y), r = self.center, self.radius
+        return x - r, x + r, y - r, y + r
+
     def contains(self, p: np.ndarray) -> np.ndarray:
         return np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1]) <= self.radius
 
@@ -65,6 +72,10 @@ class Circle(_Strict):
 class Polygon(_Strict):
     type: Literal["polygon"]
     points: list[Point] = PydField(min_length=3)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        q = np.asarray(self.points)
+        return q[:, 0].min(), q[:, 0].max(), q[:, 1].min(), q[:, 1].max()
 
     def contains(self, p: np.ndarray) -> np.ndarray:
         return MplPath(np.asarray(self.points)).contains_points(p)
@@ -77,6 +88,11 @@ class Segment(_Strict):
     start: Point
     end: Point
     width: float = PydField(gt=0)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        w = 0.5 * self.width
+        return (min(self.start[0], self.end[0]) - w, max(self.start[0], self.end[0]) + w,
+                min(self.start[1], self.end[1]) - w, max(self.start[1], self.end[1]) + w)
 
     def contains(self, p: np.ndarray) -> np.ndarray:
         a, b = np.asarray(self.start), np.asarray(self.end)
@@ -166,11 +182,12 @@ class Workspace:
         if spec.map is not None:
             self.map_data = _read_map((base or pathlib.Path.cwd()) / spec.map.file, spec.map.kind)
             self._check_map_extent()
-        centers = self.centers()
-        self.blocked = self._shapes_mask(centers).reshape(self.ny, self.nx)
+        self.blocked = np.zeros((self.ny, self.nx), bool)
+        for shape in self.obstacles:
+            self._rasterize(shape, self.blocked)
         self.gamma: np.ndarray | None = None
         if self.map_data is not None:
-            sampled = self._sample_map(centers).reshape(self.ny, self.nx)
+            sampled = self._sample_map(self.centers()).reshape(self.ny, self.nx)
             if spec.map.kind == "occupancy":
                 self.blocked |= sampled >= spec.map.threshold
             else:
@@ -196,11 +213,17 @@ class Workspace:
         x0, x1, y0, y1 = self.extent
         return (p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)
 
-    def _shapes_mask(self, p: np.ndarray) -> np.ndarray:
-        mask = np.zeros(len(p), bool)
-        for shape in self.obstacles:
-            mask |= shape.contains(p)
-        return mask
+    def _rasterize(self, shape: Shape, mask: np.ndarray) -> None:
+        """Set the cells of ``mask`` whose centre lies in ``shape`` (tested only inside its bounding box)."""
+        x0, x1, y0, y1 = shape.bounds()
+        j0 = max(int(np.searchsorted(self.x, x0)), 0)
+        j1 = int(np.searchsorted(self.x, x1, side="right"))
+        i0 = max(int(np.searchsorted(self.y, y0)), 0)
+        i1 = int(np.searchsorted(self.y, y1, side="right"))
+        if j1 <= j0 or i1 <= i0:
+            return
+        xx, yy = np.meshgrid(self.x[j0:j1], self.y[i0:i1])
+        mask[i0:i1, j0:j1] |= shape.contains(np.column_stack([xx.ravel(), yy.ravel()])).reshape(i1 - i0, j1 - j0)
 
     def _sample_map(self, p: np.ndarray) -> np.ndarray:
         x0, x1, y0, y1 = self.spec.map.extent
@@ -214,7 +237,9 @@ class Workspace:
     def inside_obstacle(self, points: np.ndarray) -> np.ndarray:
         """True where a point is inside an obstacle shape, an occupied/forbidden map cell, or outside the extent."""
         p = np.atleast_2d(np.asarray(points, float))
-        hit = ~self.in_domain(p) | self._shapes_mask(p)
+        hit = ~self.in_domain(p)
+        for shape in self.obstacles:
+            hit |= shape.contains(p)
         if self.map_data is not None:
             v = self._sample_map(p)
             hit |= (v >= self.spec.map.threshold) if self.spec.map.kind == "occupancy" else (v <= 0.0)
@@ -283,7 +308,8 @@ class Workspace:
         new.__dict__.update(self.__dict__)
         new.spec = self.spec.model_copy(update={"obstacles": [*self.spec.obstacles, shape]})
         new.obstacles = [*self.obstacles, shape]
-        new.blocked = self.blocked | shape.contains(self.centers()).reshape(self.ny, self.nx)
+        new.blocked = self.blocked.copy()
+        new._rasterize(shape, new.blocked)
         if self.gamma is not None:
             new.gamma = np.where(new.blocked, 0.0, self.gamma)
         new._check_points()
