@@ -7,7 +7,8 @@ Problems (all generated deterministically):
 - maze: studies/fields/maze.png (12 x 12 rooms) at resolution 49 / n.
 Dirichlet fields are solved for log U by the rescaled solve (guidance in every free cell); the
 baselines solve for U to 1e-8 and leave the cells below their resolved level flat (counted).
-Also: the 50x50 Dirichlet grid, the incremental obstacle update, and cost against grid size
+Also: the 50x50 Dirichlet grid, real-time replanning (a target move and a new obstacle on 50x50 and
+128x128 from one factorization, beside a full re-solve), the incremental obstacle update, and cost against grid size
 (``--cost``: a table and a log-log plot, 256^2 .. 4096^2).
 
 Thread counts: BLAS/OpenMP 1 thread for the baselines (single-threaded), numba 2 threads for ours.
@@ -40,6 +41,7 @@ from threadpoolctl import threadpool_limits  # noqa: E402
 from cosim.fields import SolverSpec, Workspace, WorkspaceSpec, add_obstacle, assemble, build_problem, solve  # noqa: E402
 from cosim.fields import solve_multigrid  # noqa: E402
 from cosim.fields.kernels import ensure_compiled  # noqa: E402
+from cosim.fields.replan import Replanner  # noqa: E402
 from cosim.fields.workspace import Circle  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -178,6 +180,37 @@ def cost_table(sizes: list[int], plot: str | None) -> None:
         print(f"wrote {plot}")
 
 
+def replanning(lines: list[str], smoke: bool) -> None:
+    """Target moves and new obstacles on small grids (cosim.fields.replan) beside a full re-solve
+    (``solve`` with sparse LU) of the changed workspace; best of many (microsecond timings)."""
+    many = 5 if smoke else 200
+    disc = Circle(type="circle", center=(0.5, 0.45), radius=0.04)
+    for n in (50,) if smoke else (50, 128):
+        ws = workspace("open", n)
+        setup, rp = best(lambda: Replanner(ws), 1)
+        moved = Workspace(ws.spec.model_copy(update={"target": (0.3, 0.7)}), source=f"open{n}")
+        t_move, u = best(lambda: rp.move_target((0.3, 0.7)), many)
+        t_full, full = best(lambda: solve(moved, SolverSpec(backend="direct")), max(3, many // 20))
+        err = float(np.abs((1 - u) - full.V).max())
+
+        def add():
+            rp.reset()
+            return rp.add_obstacle(disc)
+
+        t_obs, u = best(add, many)
+        blocked = moved.with_obstacle(disc)
+        t_full_obs, full = best(lambda: solve(blocked, SolverSpec(backend="direct")), max(3, many // 20))
+        err = max(err, float(np.abs((1 - u) - full.V).max()))
+        kind = "dense inverse" if rp.dense else "sparse LU"
+        print(f"replan {n}x{n} ({kind}, set up in {setup:.3f} s): target move {t_move * 1e3:.4f} ms, new obstacle "
+              f"({rp.removed.size} rim cells) {t_obs * 1e3:.4f} ms; full re-solve {t_full * 1e3:.3f} ms / "
+              f"{t_full_obs * 1e3:.3f} ms; largest difference in V {err:.1e}")
+        lines.append(f"replan {n}x{n} target move [ms]: ours {t_move * 1e3:.3g} vs full re-solve {t_full * 1e3:.3g} "
+                     f"= {t_full / t_move:.2f}x")
+        lines.append(f"replan {n}x{n} new obstacle [ms]: ours {t_obs * 1e3:.3g} vs full re-solve "
+                     f"{t_full_obs * 1e3:.3g} = {t_full_obs / t_obs:.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--smoke", action="store_true", help="tiny sizes, one repeat (under ~10 s)")
@@ -207,6 +240,8 @@ def main() -> None:
     numba.set_num_threads(2)
     print(f"50x50 Dirichlet: ours GMG {t50 * 1e3:.3f} ms, spsolve {ts50 * 1e3:.3f} ms")
     lines.append(f"50x50 dirichlet solve [ms]: ours {t50 * 1e3:.3g} vs spsolve {ts50 * 1e3:.3g} = {ts50 / t50:.2f}x")
+
+    replanning(lines, args.smoke)
 
     # incremental update: a new obstacle re-solved locally vs a full solve
     n = 128 if args.smoke else 512

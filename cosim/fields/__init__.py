@@ -8,6 +8,7 @@ from .multigrid import SolveInfo, solve_multigrid
 from .path import gradient_path, gradient_paths
 from .plot import plot_field
 from .problem import GridProblem, assemble
+from .replan import Replanner
 from .solvers import GridSolution, SolverSpec, build_problem, solve, solve_linear
 from .workspace import Workspace, WorkspaceSpec
 

@@ -222,8 +222,10 @@ class Workspace:
         i1 = int(np.searchsorted(self.y, y1, side="right"))
         if j1 <= j0 or i1 <= i0:
             return
-        xx, yy = np.meshgrid(self.x[j0:j1], self.y[i0:i1])
-        mask[i0:i1, j0:j1] |= shape.contains(np.column_stack([xx.ravel(), yy.ravel()])).reshape(i1 - i0, j1 - j0)
+        p = np.empty(((i1 - i0) * (j1 - j0), 2))
+        p[:, 0] = np.tile(self.x[j0:j1], i1 - i0)
+        p[:, 1] = np.repeat(self.y[i0:i1], j1 - j0)
+        mask[i0:i1, j0:j1] |= shape.contains(p).reshape(i1 - i0, j1 - j0)
 
     def _sample_map(self, p: np.ndarray) -> np.ndarray:
         x0, x1, y0, y1 = self.spec.map.extent
