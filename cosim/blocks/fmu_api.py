@@ -25,11 +25,17 @@ _MAX_EARLY_RETURNS = 1000  # doSteps to complete one communication step of an FM
 class FMUError(RuntimeError):
     """An FMI call returned a bad status (names the block, the function and the time)."""
 
-    def __init__(self, block: str, function: str, status: int, time: float, detail: str = "") -> None:
+    def __init__(self, block: str, function: str, status: int, time: float, detail: str = "",
+                 fmu: str | None = None) -> None:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
-        text = f"FMU block {block!r}: {function} returned {label} at t={time:.9g}"
+        text = f"FMU block {block!r}{f' ({fmu})' if fmu else ''}: {function} returned {label} at t={time:.9g}"
         super().__init__(text + (f": {detail}" if detail else ""))
         self.block, self.function, self.status, self.time = block, function, status, time
+        self.detail, self.fmu = detail, fmu
+
+    def with_file(self, fmu: str) -> "FMUError":
+        """The same error naming the FMU file too (errors at initialization)."""
+        return FMUError(self.block, self.function, self.status, self.time, self.detail, fmu)
 
 
 LogSink = Callable[[str, str, int], None]  # (category, message, status)
@@ -147,6 +153,20 @@ def _array(ctype: Any, values: Any) -> Any:
     return (ctype * len(values))(*values)
 
 
+_FMI2_CTYPES = {"Real": c_double, "Integer": c_int, "Boolean": c_int, "String": ctypes.c_char_p}
+
+
+def buffers(version: int, type_: str, vrs: list[int], n: int | None = None) -> tuple[Any, Any]:
+    """Preallocated ``(value references, values)`` ctypes arrays for the get/set functions of
+    ``type_`` (FMI ``version`` 2 or 3; ``n`` values, default one per reference; FMI 3 Binary:
+    :class:`BinaryValues`)."""
+    n = len(vrs) if n is None else n
+    if version == 2:
+        return _array(c_uint, vrs), (_FMI2_CTYPES[type_] * n)()
+    type_ = _FMI3_ALIASES.get(type_, type_)
+    return _array(c_uint, vrs), BinaryValues(n) if type_ == "Binary" else (_FMI3_CTYPES[type_] * n)()
+
+
 class Fmi2(Instance):
     """FMI 2.0 instance: ``kind`` is ``"cs"`` or ``"me"``."""
 
@@ -183,7 +203,6 @@ class Fmi2(Instance):
                      "String": d.fmi2GetString}
         self._set = {"Real": d.fmi2SetReal, "Integer": d.fmi2SetInteger, "Boolean": d.fmi2SetBoolean,
                      "String": d.fmi2SetString}
-        self._ctype = {"Real": c_double, "Integer": c_int, "Boolean": c_int, "String": ctypes.c_char_p}
         self._do_step = d.fmi2DoStep if kind == "cs" else None
         self._dll = d
         self._bool = c_int
@@ -209,9 +228,7 @@ class Fmi2(Instance):
 
     # -- values -------------------------------------------------------------------------
     def buffers(self, type_: str, vrs: list[int], n: int | None = None) -> tuple[Any, Any]:
-        """Preallocated ``(value references, values)`` ctypes arrays for ``type_`` (``n`` values,
-        default one per reference)."""
-        return _array(c_uint, vrs), (self._ctype[type_] * (len(vrs) if n is None else n))()
+        return buffers(2, type_, vrs, n)
 
     def get(self, type_: str, vr: Any, values: Any) -> None:
         status = self._get[type_](self.c, vr, len(vr), values)
@@ -350,10 +367,7 @@ class Fmi3(Instance):
         self.initialized = True
 
     def buffers(self, type_: str, vrs: list[int], n: int | None = None) -> tuple[Any, Any]:
-        """``(value references, values)`` for the FMI 3 type ``type_`` (``n`` values: arrays)."""
-        n = len(vrs) if n is None else n
-        type_ = _FMI3_ALIASES.get(type_, type_)
-        return _array(c_uint, vrs), BinaryValues(n) if type_ == "Binary" else (_FMI3_CTYPES[type_] * n)()
+        return buffers(3, type_, vrs, n)
 
     def get(self, type_: str, vr: Any, values: Any) -> None:
         type_ = _FMI3_ALIASES.get(type_, type_)
@@ -468,4 +482,4 @@ def pointer(array: np.ndarray) -> Any:
     return array.ctypes.data_as(POINTER(c_double))
 
 
-__all__ = ["BinaryValues", "FMUError", "Fmi2", "Fmi3", "Instance", "open_instance", "pointer"]
+__all__ = ["BinaryValues", "FMUError", "Fmi2", "Fmi3", "Instance", "buffers", "open_instance", "pointer"]

@@ -239,6 +239,8 @@ def fmu_loop_unsupported(system: Any) -> str | None:
     for b in fmus:
         if not isinstance(b, FMUBlock):
             return f"block {b.name!r} is neither native nor an FMU block"
+        if b.isolation == "process":
+            return f"FMU block {b.name!r} runs in its own process (isolation: process)"
         if b.fmi_kind == "me" and b.integrator != "rk4":
             return (f"model-exchange FMU block {b.name!r} integrates with {b.integrator!r} "
                     "(the compiled loop integrates with RK4)")

@@ -95,7 +95,8 @@ class MEIntegrator:
         self.dropped_events = 0  # events beyond the engine's per-call buffer (counted, not recorded)
         self.terminated = False
         self.native: MEState | None = None  # the C engine's state (RK4 with a C compiler)
-        lib = engine() if block.integrator == "rk4" else None
+        # the C engine calls the FMU's functions: not for an FMU in another process (isolation)
+        lib = engine() if block.integrator == "rk4" and inst.fmu is not None else None
         if lib is not None:
             self._advance = lib.me_advance
             self._attach_engine(block, inst)

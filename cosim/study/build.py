@@ -166,7 +166,8 @@ def _fmu_block(loaded: LoadedStudy, name: str, spec: S.BlockSpec, errors: Mappin
     if not path.is_file():
         raise loaded.error(("blocks", name, "fmu"), f"no FMU file {str(path)!r}")
     try:
-        solver = {k: v for k, v in (("integrator", spec.integrator), ("rtol", spec.rtol)) if v is not None}
+        solver = {k: v for k, v in (("integrator", spec.integrator), ("rtol", spec.rtol), ("isolation", spec.isolation),
+                                    ("call_timeout", spec.call_timeout)) if v is not None}
         return FMUBlock(name, path, params={**spec.parameters, **{k: v for k, (_, v) in errors.items()}},
                         start=spec.start, inputs=spec.inputs, substeps=spec.substeps, **solver)
     except (ValueError, KeyError, FMUError) as exc:  # FMUError: unsupported or unsafe archives, load failures

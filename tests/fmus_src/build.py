@@ -18,10 +18,10 @@ import fmpy
 SRC = Path(__file__).resolve().parent
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 C_FMUS = ("dahlquist", "bouncing_ball", "staircase", "feedthrough", "ddr", "terminator", "sampler", "stiff",
-          "dahlquist3", "bouncing_ball3", "terminator3", "sampler3", "stiff3", "types3", "ddr3")
+          "dahlquist3", "bouncing_ball3", "terminator3", "sampler3", "stiff3", "types3", "ddr3", "hazard", "hazard3")
 FMI3_FMUS = {"dahlquist3": "dahlquist", "bouncing_ball3": "bouncing_ball", "terminator3": "terminator",
              "sampler3": "sampler", "stiff3": "stiff", "types3": "types3",
-             "ddr3": "ddr"}  # FMU name -> model source
+             "ddr3": "ddr", "hazard3": "hazard"}  # FMU name -> model source
 
 
 def build_fmu(name: str, out_dir: Path) -> Path:

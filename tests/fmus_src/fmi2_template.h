@@ -19,6 +19,9 @@
  * fmi2Terminated true and fmi2LastSuccessfulTime the stop time; model_event may set m->terminated
  * for model exchange's terminateSimulation) and DISCRETE_INPUT(type, vr) (nonzero for the value
  * references of discrete inputs, which are refused in continuous-time mode).
+ * Hooks for misbehaving FMUs (hazard.c), each the name of a function the model defines:
+ * CHECK_TOKEN(m, guid) (nonzero: fmi2Instantiate returns NULL), ENTER_INIT_HOOK(m) and
+ * STEP_HOOK(m, t, h) (a status other than fmi2OK is returned as is).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -72,6 +75,15 @@ static int model_step_event(Model *m);
 static int model_check(Model *m);
 static int model_dirder(Model *m, const unsigned vu[], size_t nu, const unsigned vk[], size_t nk,
                         const double dvk[], double dvu[]);
+#ifdef CHECK_TOKEN
+static int CHECK_TOKEN(Model *m, const char *token);
+#endif
+#ifdef ENTER_INIT_HOOK
+static int ENTER_INIT_HOOK(Model *m);
+#endif
+#ifdef STEP_HOOK
+static int STEP_HOOK(Model *m, double t, double h);
+#endif
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -90,6 +102,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     m->mode = type == fmi2ModelExchange ? MODE_INIT : MODE_STEP;
     strncpy(m->name, name, sizeof m->name - 1);
     model_reset(m);
+#ifdef CHECK_TOKEN
+    if (CHECK_TOKEN(m, guid)) { free(m); return NULL; }
+#endif
     return m;
 }
 
@@ -101,7 +116,13 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fm
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+#ifdef ENTER_INIT_HOOK
+    return ENTER_INIT_HOOK((Model *)c);
+#else
+    return fmi2OK;
+#endif
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Model *m = c;
@@ -332,6 +353,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         log_msg(m, fmi2Error, "logStatusError", "doStep after the simulation terminated");
         return fmi2Error;
     }
+#ifdef STEP_HOOK
+    { fmi2Status hook = STEP_HOOK(m, t, h); if (hook != fmi2OK) return hook; }
+#endif
 #ifdef STOP_TIME
     if (t + h > STOP_TIME(m) + 1e-12 * fabs(STOP_TIME(m))) {
         h = STOP_TIME(m) > t ? STOP_TIME(m) - t : 0.0;

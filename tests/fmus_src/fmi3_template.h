@@ -4,7 +4,8 @@
  * clocks, scheduled execution, ...) are exported as stubs returning fmi3Error so that any
  * importer can bind the full API. STOP_TIME(m) and DISCRETE_INPUT(type, vr) as in fmi2_template.h:
  * doStep stops at STOP_TIME with terminateSimulation, earlyReturn and lastSuccessfulTime set; with
- * EARLY_TIME(m), a doStep over that time returns early there (earlyReturn, no termination). */
+ * EARLY_TIME(m), a doStep over that time returns early there (earlyReturn, no termination).
+ * Hooks as in fmi2_template.h: CHECK_TOKEN(m, token), ENTER_INIT_HOOK(m), STEP_HOOK(m, t, h). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -59,6 +60,15 @@ static int model_step_event(Model *m);
 static int model_check(Model *m);
 static int model_dirder(Model *m, const unsigned vu[], size_t nu, const unsigned vk[], size_t nk,
                         const double dvk[], double dvu[]);
+#ifdef CHECK_TOKEN
+static int CHECK_TOKEN(Model *m, const char *token);
+#endif
+#ifdef ENTER_INIT_HOOK
+static int ENTER_INIT_HOOK(Model *m);
+#endif
+#ifdef STEP_HOOK
+static int STEP_HOOK(Model *m, double t, double h);
+#endif
 
 const char *fmi3GetVersion(void) { return "3.0"; }
 
@@ -83,7 +93,11 @@ static Model *instantiate(fmi3String name, fmi3Boolean on, fmi3InstanceEnvironme
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String res,
                                           fmi3Boolean visible, fmi3Boolean on,
                                           fmi3InstanceEnvironment env, fmi3LogMessageCallback logger) {
-    return instantiate(name, on, env, logger, 0);
+    Model *m = instantiate(name, on, env, logger, 0);
+#ifdef CHECK_TOKEN
+    if (m && CHECK_TOKEN(m, token)) { free(m); return NULL; }
+#endif
+    return m;
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String res,
@@ -92,7 +106,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
                                          size_t nreq, fmi3InstanceEnvironment env,
                                          fmi3LogMessageCallback logger,
                                          fmi3IntermediateUpdateCallback update) {
-    return instantiate(name, on, env, logger, 1);
+    Model *m = instantiate(name, on, env, logger, 1);
+#ifdef CHECK_TOKEN
+    if (m && CHECK_TOKEN(m, token)) { free(m); return NULL; }
+#endif
+    return m;
 }
 
 void fmi3FreeInstance(fmi3Instance c) { free(c); }
@@ -100,7 +118,11 @@ void fmi3FreeInstance(fmi3Instance c) { free(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean td, fmi3Float64 tol, fmi3Float64 t0,
                                        fmi3Boolean sd, fmi3Float64 t1) {
     ((Model *)c)->time = t0;
+#ifdef ENTER_INIT_HOOK
+    return ENTER_INIT_HOOK((Model *)c);
+#else
     return fmi3OK;
+#endif
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
@@ -336,6 +358,9 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
         log_msg(m, fmi3Error, "logStatusError", "doStep after the simulation terminated");
         return fmi3Error;
     }
+#ifdef STEP_HOOK
+    { fmi3Status hook = STEP_HOOK(m, t, h); if (hook != fmi3OK) return hook; }
+#endif
 #ifdef STOP_TIME
     if (t + h > STOP_TIME(m) + 1e-12 * fabs(STOP_TIME(m))) {
         h = STOP_TIME(m) > t ? STOP_TIME(m) - t : 0.0;

@@ -154,7 +154,7 @@ def test_initialization_error_and_log_messages(fmus, fmu):
     seen: list[LogMessage] = []
     block = FMUBlock("bad", fmus[fmu], params={"nsub": 0})
     fmi = "fmi3" if fmu.endswith("3") else "fmi2"
-    with pytest.raises(FMUError, match=rf"'bad': {fmi}ExitInitializationMode returned Error at t=0: "
+    with pytest.raises(FMUError, match=rf"'bad' \({fmu}.fmu\): {fmi}ExitInitializationMode returned Error at t=0: "
                                        r"nsub must be >= 1, got 0"):
         block.initialize(RunInfo(0, 1, 0.1, log=seen.append))
     assert seen == [LogMessage(0.0, "bad", "logStatusError", "nsub must be >= 1, got 0")]

@@ -1,0 +1,88 @@
+"""Per-step cost of FMU process isolation (``isolation: process``) against the same FMU in process.
+
+The FMU is the kinematic DDR (tests/fmus_src/ddr.c, FMI 2.0 CS, built here with gcc), alone with
+constant wheel speeds, stepped by the master's Python block loop (the loop an isolated FMU runs in:
+the compiled C loop needs the FMU in process) both ways; per step that is one fmi2SetReal, one
+fmi2DoStep and one fmi2GetReal, each a round trip to the child process when isolated. The
+figure is microseconds per step, isolated against in-process (the ratio is the slowdown), best
+of a few repetitions; the in-process compiled loop is printed beside it for scale.
+
+    python benchmarks/isolation.py [--steps 20000] [--smoke]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import importlib.util  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from cosim.blocks.fmu_block import FMUBlock  # noqa: E402
+from cosim.blocks.signals import Constant  # noqa: E402
+from cosim.simulate import Settings, simulate  # noqa: E402
+from cosim.system import System  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+STEP = 1e-3
+
+
+def build(name: str, out: Path) -> Path:
+    spec = importlib.util.spec_from_file_location("fmus_src_build", ROOT / "tests" / "fmus_src" / "build.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.build_fmu(name, out)
+
+
+def plant(fmu: Path, isolation: str) -> System:
+    return System("plant", [FMUBlock("robot", fmu, isolation=isolation), Constant("w", {"omega_R": 1.0, "omega_L": 0.5})],
+                  [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
+
+
+def per_step(fmu: Path, isolation: str, steps: int, reps: int, compiled: bool = False) -> tuple[float, np.ndarray]:
+    """Best microseconds per step over ``reps`` runs (the child's start included once per run,
+    so it is also timed separately and taken out), and the last run's final row."""
+    settings = Settings(stop_time=steps * STEP, step=STEP, compiled=compiled)
+    start = Settings(stop_time=STEP, step=STEP, compiled=compiled)  # set-up and one step
+    best, row = float("inf"), None
+    simulate(plant(fmu, isolation), start)  # warm-up (the compiled loop is compiled and cached here)
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        simulate(plant(fmu, isolation), start)
+        t1 = time.perf_counter()
+        result = simulate(plant(fmu, isolation), settings)
+        t2 = time.perf_counter()
+        assert result.completed, result.stopped
+        best = min(best, ((t2 - t1) - (t1 - t0)) / (steps - 1))
+        row = result.frame.iloc[-1].to_numpy(dtype=float)
+    return best * 1e6, row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--reps", type=int, default=3)
+    parser.add_argument("--smoke", action="store_true", help="tiny sizes (a few seconds)")
+    args = parser.parse_args()
+    steps, reps = (500, 1) if args.smoke else (args.steps, args.reps)
+    with tempfile.TemporaryDirectory() as tmp:
+        fmu = build("ddr", Path(tmp))
+        isolated, row_p = per_step(fmu, "process", steps, reps)
+        inside, row_n = per_step(fmu, "none", steps, reps)
+        loop, _ = per_step(fmu, "none", steps, reps, compiled=True)
+    assert np.array_equal(row_p, row_n), (row_p, row_n)  # the same numbers either way
+    print(f"DDR FMU (FMI 2 CS) alone, {steps} steps of {STEP:g} s, best of {reps}; final rows identical")
+    print(f"  in-process compiled C loop (not available to an isolated FMU): {loop:.2f} us/step")
+    print(f"per-step time, isolation process vs in process (Python block loop): ours {isolated:.1f} us vs "
+          f"in-process {inside:.1f} us = {isolated / inside:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
