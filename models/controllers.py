@@ -38,8 +38,8 @@ def _arrival(b: ModelBuilder) -> tuple[ca.SX, ca.SX]:
     arrival = b.parameter("arrival", 1.0, "", "heading command at the target: 'vanishing' (1, s2 = K2 sigma(|g|) "
                           "delta theta, ours) or 'paper' (0, eq 15/19 as printed)", min=0.0, max=1.0,
                           choices={"paper": 0.0, "vanishing": 1.0})
-    g_arrive = b.parameter("g_arrive", 0.01, "m/s", "guidance speed below which the heading command fades "
-                           "(arrival: vanishing)", min=0.0)
+    g_arrive = b.parameter("g_arrive", 0.01, "m/s", "guidance speed below which the heading command fades, "
+                           "off below half of it (arrival: vanishing)", min=0.0)
     return g_arrive, arrival
 
 

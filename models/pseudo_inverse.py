@@ -15,7 +15,7 @@ import casadi as ca
 from cosim.model import Model, ModelBuilder
 from cosim.models import register
 from hpf_models import stages
-from hpf_models.controllers import _gains, _inputs, _sync_outputs
+from hpf_models.controllers import _arrival, _gains, _inputs, _sync_outputs
 from hpf_models.robots import _kinematic, _pose
 
 Actuation = Callable[[Sequence[ca.SX], dict[str, ca.SX]], tuple[ca.SX, ca.SX]]
@@ -81,7 +81,7 @@ def pinv_controller(act: LinearActuation) -> Model:
     K1, K2 = _gains(b)
     p = act.declare_params(b, "assumed by the controller")
     U0 = [b.parameter(f"{n}_0", 0.0, "rad/s", "operating point of the linearized actuation") for n, _ in act.controls]
-    s1, s2, dth = stages.sync_kinematic(u["theta"], u["gx"], u["gy"], K1, K2)  # eq 15
+    s1, s2, dth = stages.sync_kinematic(u["theta"], u["gx"], u["gy"], K1, K2, *_arrival(b))  # eq 15
     U = ca.pinv(act.matrix(p, U0)) @ ca.vertcat(s1, s2)  # eq 42
     for i, (n, d) in enumerate(act.controls):
         b.output(n, U[i], "rad/s", f"{d} command")

@@ -78,12 +78,15 @@ def arrival_gate(speed: Expr, g_arrive: Expr, arrival: Expr) -> Expr:
 
     arg(-grad V) is meaningless where |grad V| -> 0, yet eq 15's s2 = K2 delta theta keeps
     its full size there: the robot spins or chatters at the target. With ``arrival`` = 1,
-    s2 = K2 sigma delta theta with sigma = smoothstep(min(|g| / g_arrive, 1)) =
-    rho^2 (3 - 2 rho): exactly 1 wherever |g| >= g_arrive (the paper's law), C1, and
-    sigma -> 0 as |g|^2 at the target, so the heading command vanishes with the guidance.
-    ``arrival`` = 0 is the paper's eq 15 / 19 (sigma = 1).
+    s2 = K2 sigma delta theta with sigma = smoothstep(rho) = rho^2 (3 - 2 rho),
+    rho = clip(2 |g| / g_arrive - 1, 0, 1): exactly 1 wherever |g| >= g_arrive (the paper's
+    law), C1, and exactly 0 wherever |g| <= g_arrive / 2, so inside that arrival zone the
+    heading command is off and a dynamic robot keeps only its damping (omega -> 0
+    exponentially, eq 57). (A weight that only tends to 0 with |g|, as rho = |g| / g_arrive
+    gives, leaves a residual heading gain that keeps the robot creeping round the sink:
+    7.10 turned at 0.05 rad/s 75 s in.) ``arrival`` = 0 is the paper's eq 15 / 19 (sigma = 1).
     """
-    rho = ca.fmin(speed / ca.fmax(g_arrive, 1e-300), 1.0)
+    rho = ca.fmin(ca.fmax(2 * speed / ca.fmax(g_arrive, 1e-300) - 1, 0.0), 1.0)
     return 1 - arrival * (1 - rho**2 * (3 - 2 * rho))
 
 

@@ -13,14 +13,18 @@ description: >
   obstacle; with C = 0.002 it still reaches the target along nearly the same path; the
   second environment also works (its path is longer: that run lasts 140 s). "Almost identical" is checked as delta_m <= 0.5 m (1 %
   of the workspace).
-  Found (full run): base and complex environments reproduced (0.18 m from the target,
-  delta_m 0.24 and 0.34 m, never in an obstacle). Saturation C = 0.002 is not: our
-  unsaturated peak is 1.46 N m (paper 0.103 N m), the limit 0.0029 N m gives the 1 kg
-  robot at most 0.006 m/s^2; it is 32 m from the target at 100 s, delta_m = 4.2 m, and it
-  cannot turn in time and drifts into the first obstacle (669 samples inside). Trying
-  other C by hand: C = 0.2 leaves the run unaffected (0.18 m, delta_m 0.24 m), C = 0.05
-  degrades it (0.81 m from the target at 100 s, delta_m 1.0 m), so in our model the
-  breakdown comes between 80 % and 95 % saturation, not beyond 99.8 %.
+  Found (full run): base and complex environments reproduced (6 mm from the target,
+  delta_m 0.24 and 0.34 m, never in an obstacle). Arrival (ours, README "a sound
+  arrival"): the heading command is off once |g| <= g_arrive / 2, so the robot comes to
+  rest 6 mm from the target (|omega| <= 3e-10 rad/s and |v| <= 4e-5 m/s over [75 s, end],
+  eq 57); with eq 19 as printed (variant paper_arrival) it spins at up to 3.2 rad/s at the
+  target. The unsaturated peak torque is 0.80 N m (paper 0.103 N m), so C = 0.002 limits
+  the torques to 0.0016 N m, at most 0.003 m/s^2 for the 1 kg robot: it cannot turn in
+  time, is 44 m from the target after 75 s (delta_m 2.9 m) and drifts into an obstacle (150
+  samples inside). Other C: C = 0.2 leaves the run unaffected (0.012 m after 75 s,
+  delta_m 0.27 m), C = 0.05 degrades it (4.2 m from the target after 75 s, delta_m 4.2 m),
+  so in our model the breakdown comes between 80 % and 95 % saturation, not beyond 99.8 %
+  (studies/paper/7_10_saturation_sweep.yaml maps it).
   Prop 5's Xi is not checked here: the guidance is the normalized direction of -grad V,
   not -grad V, so V is not the potential of the guidance the controller follows.
 

@@ -41,11 +41,14 @@ description: >
   rate changes sign 23 times a second after 8 s, where |g| ~ 1e-6 meets the eps of the FSR
   inverse). With the sink neither law stops the spin: the robot overshoots by 1 cm and
   orbits the target at about 6 rad/s on a circle that shrinks at 0.36 /s. Near the sink
-  -grad V ~ (X_T - X)/eps^2, so the guidance direction turns at up to K1/eps^2 = 100 rad/s
-  per unit of heading error, far beyond K2 = 4: the heading loop settles at
-  delta theta = -1.51 (50 sin(2 dtheta) = 4 dtheta) and the guidance is still strong
-  (|g| ~ 1 at 1 cm), so a command that fades with |g| acts only once the orbit is below
-  0.1 mm (heading turns 42.0 rad after 8 s, 42.3 with eq 15 as printed).
+  -grad V ~ (X_T - X)/eps^2, a linear attractor of gain k = 1/eps^2; in polar coordinates
+  about the target the heading error obeys psi' = -K2 psi + K1 k sin psi cos psi (README
+  "Arrival needs a gentle sink"), so alignment is stable only if K2 > K1 k. Here K1 k = 100
+  > K2 = 4: the heading loop settles at delta theta = -1.51 (50 sin(2 dtheta) = 4 dtheta)
+  and the guidance is still strong (|g| ~ 1 at 1 cm), so a command that fades with |g|
+  acts only once the orbit is below 0.1 mm (heading turns 41.5 rad after 8 s, 42.3 with
+  eq 15 as printed). Variant gentle_sink (eps = 0.6, K1 k = 2.8 < 4) checks the criterion:
+  it comes to rest 2e-6 m from the target with no heading turn after 8 s.
   Well-behaved controls (figures 18, 21): the rates of omega_h and phi change sign at most
   once a second. Prop 2 (eq 40): delta_m <= K1/K2 C_m |delta theta(0)| with C_m = max |grad V|
   along the path (eq 37): measured as the ratio delta_m / bound.
@@ -93,6 +96,9 @@ variants:
     description: "the quadratic attractor, K1 = K2 = 4"
     fields: {field: ../fields/point_7_1.yaml}
     parameters: {controller.K1: 4.0}
+  gentle_sink:
+    description: "the sink with a core eps = 0.6 m (K1 / eps^2 = 2.8 < K2 = 4), K1 = 1"
+    fields: {field: {type: formula, V: "0.5 * log((x - 1)**2 + y**2 + 0.6**2)"}}
   paper_arrival:
     description: "the sink, K1 = 1, eq 15 as printed at the target (arrival: paper)"
     parameters: {controller.arrival: paper}
@@ -210,6 +216,14 @@ checks:
     claim: "arrival with the paper's eq 15 (variant paper_arrival): heading turn over [8 s, end] below pi"
     measure: {type: total_variation, signal: robot.theta, after: 8.0, variant: paper_arrival}
     max: 3.141592653589793
+  - name: gentle sink (K2 > K1 / eps^2) arrives and stays
+    claim: "arrival (ours), sink core eps = 0.6 m: within 0.01 m over [8 s, end] (README: arrival needs K2 > K1 k)"
+    measure: {type: final_distance, position: robot, point: [1.0, 0.0], by: 8.0, variant: gentle_sink}
+    max: 0.01
+  - name: gentle sink comes to rest without spinning
+    claim: "arrival (ours), sink core eps = 0.6 m: the heading turns less than 0.01 rad over [8 s, end]"
+    measure: {type: total_variation, signal: robot.theta, after: 8.0, variant: gentle_sink}
+    max: 0.01
   - name: quadratic field arrives and stays
     claim: "arrival (ours), quadratic attractor: within 0.05 m over [8 s, end]"
     measure: {type: final_distance, position: robot, point: [1.0, 0.0], by: 8.0, variant: quadratic}

@@ -45,7 +45,7 @@ KNOWN_FAILURES: dict[str, dict[str, str]] = {
         "K1=1 y without overshoot": "about 1 cm of overshoot past the target",
         "K1=4 reaches the target": "still circling 5 cm from the target at t = 8 s",
         "quadratic field, K1=4 spirals around the target": "the quadratic attractor only overshoots: 1.8 rad",
-        "K1=1 does not spin at the target": "the sink's orbit: K2 = 4 cannot follow -grad V near X_T",
+        "K1=1 does not spin at the target": "the sink's orbit: K1 k = K1 / eps^2 = 100 > K2 = 4 near X_T (README)",
         "eq 15 as printed does not spin at the target": "the same orbit with eq 15 as printed",
         "quadratic field, eq 15 as printed does not chatter at the target": "phi chatters where |g| ~ eps",
         "Xi non-increasing (eq 23), K1=1": "eq 24 drops d/dt arg(-grad V); Xi rises near the target",
@@ -71,8 +71,8 @@ KNOWN_FAILURES: dict[str, dict[str, str]] = {
     "7_10_cluttered": {
         "saturated (C = 0.002) reaches the target": "0.003 N m cannot move the 1 kg robot 40 m in 80-100 s",
         "saturated path almost coincides with the HPF path": "the saturated robot cannot turn in time",
+        "saturated never inside an obstacle": "C = 0.002: it cannot turn in time and drifts into an obstacle",
         "eq 19 as printed comes to rest (eq 57)": "eq 19's K2 delta theta spins the robot at the target",
-        "comes to rest (eq 57)": "|omega| 0.051 rad/s after 75 s (the exact sink: arrives within 1.6 mm, still turning slowly)",
     },
 }
 

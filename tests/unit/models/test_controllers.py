@@ -156,8 +156,12 @@ def test_eta_choice_by_name():
 
 
 def _sigma(speed, g_arrive):
-    """Independent smoothstep of min(|g| / g_arrive, 1)."""
-    rho = min(speed / g_arrive, 1.0)
+    """Independent: 0 up to g_arrive / 2, 1 from g_arrive, the cubic smoothstep in between."""
+    if speed <= g_arrive / 2:
+        return 0.0
+    if speed >= g_arrive:
+        return 1.0
+    rho = (speed - g_arrive / 2) / (g_arrive / 2)
     return 3 * rho**2 - 2 * rho**3
 
 
@@ -171,7 +175,7 @@ def test_vanishing_arrival_weights_s2_by_the_smoothstep_of_the_guidance(name, in
     """arrival: vanishing gives s2 = K2 sigma(|g|) delta theta (ours), arrival: paper eq 15/19's K2 delta theta."""
     m = cosim.models.get(name)
     out = m.outputs
-    for speed in (1e-5, 3e-3, 0.007, 0.0099, 0.01, 0.5, 2.0):
+    for speed in (1e-5, 3e-3, 0.005, 0.0051, 0.007, 0.0099, 0.01, 0.5, 2.0):
         th, ang = rng.uniform(-3, 3, 2)
         K1, K2 = rng.uniform(0.5, 4, 2)
         gx, gy = speed * np.cos(ang), speed * np.sin(ang)
@@ -201,4 +205,4 @@ def test_dynamic_robot_at_the_target_keeps_only_the_damping():
         T_R, T_L = _call(m.h, [], [0, 0, 0.3, 0.0, 0.7, -g, g], [1, 4, 2, 2, 1, 1, 0.125, 1, 1, arrival, 0.01])[:2]
         omegadot = 1 / (2 * 0.125) * (T_R - T_L)  # eq 12 (sign as in our ddr_dynamic), W = r = 1
         assert omegadot == pytest.approx(4 * sigma * dth - 2 * 0.7, rel=1e-12)
-    assert 4 * _sigma(np.hypot(g, g), 0.01) * dth < 1e-8  # vanishing: the damping -KD2 omega is all that is left
+    assert _sigma(np.hypot(g, g), 0.01) == 0.0  # vanishing: the damping -KD2 omega is all that is left
