@@ -25,7 +25,7 @@ def _report(path: str, variant: str = "base", dynamic: bool = False) -> ly.Monot
     return ly.check_decreasing(lyap, result)
 
 
-@pytest.mark.parametrize("variant,rise", [("base", 1.016), ("k1_4", 0.3086)])
+@pytest.mark.parametrize("variant,rise", [("base", 1.041), ("k1_4", 0.3086)])  # base: with the arrival dead zone (was 1.016)
 def test_7_1_xi_rises_near_the_target(variant, rise):
     rep = _report("studies/paper/7_1_tuning.yaml", variant)
     assert rep.max_rise == pytest.approx(rise, rel=0.01)
