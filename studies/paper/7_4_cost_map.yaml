@@ -2,9 +2,11 @@ name: "7.4 navigating a cost map (kinematic FSR, gamma-harmonic field)"
 description: >
   Paper 7.4: the FSR and controller of 7.2 (K1 = 1, K2 = 4, r = L = 1) navigate an
   environment described by a fitness (uncertainty) map with the gamma-harmonic field of
-  eq 6. Figure 31's map is not given: we use the field helper's smooth fitness map
-  studies/fields/costmap.yaml (50 x 50 m, source X_S = (5, 5), target (45, 45), one
-  forbidden region gamma = 0; guidance = the normalized direction of -grad V at speed 1).
+  eq 6. Figure 31's map is not given, but the paper says it is not smooth: we use
+  studies/fields/costmap_regions.yaml, the field helper's fitness map quantized to four
+  piecewise-constant levels with sharp edges and 20 % cell noise (50 x 50 m, source X_S =
+  (5, 5), target (45, 45), one forbidden region gamma = 0; guidance = the normalized
+  direction of -grad V at speed 1); variant smooth_map runs the smooth map costmap.yaml.
   Start: X_S is the source point of eq 6, where -grad V has no defined direction (the
   interpolated gradient there depends on X_S's offset from its cell centre (5.25, 5.25):
   arg(-grad V) = -2.48 rad at (5, 5), -0.63 at (5.5, 5), 2.23 at (5, 5.5)). Started at
@@ -12,14 +14,17 @@ description: >
   planner's path (which starts from the robot) first ran back to x = 1.4 before turning;
   the robot cut that corner and delta_m was 3.2 m. So the robot (and with it the
   planner's path) starts two cells from X_S along the field's flow, at (6, 6), where the
-  field is well defined, with theta(0) = arg(-grad V(6, 6)) = 0.8930 rad (computed from
-  that field; the first check fails if the field changes and the heading is no longer
+  field is well defined, with theta(0) = arg(-grad V(6, 6)) = 0.8829 rad (0.8930 on the smooth
+  map; computed from that field; the first check fails if the field changes and the heading is no longer
   aligned).
   Claims: the robot's path and the planner's path are almost identical; the path moves
   mainly through bright (better-than-average) cells rather than along the straight line.
-  Found (120 s): delta_m = 0.34 m (bound 0.5 m), the path's mean fitness beats the
-  straight line's by 0.25, the robot reaches the target (0.38 m) and never enters the
-  forbidden region.
+  Found (120 s): delta_m = 0.33 m (bound 0.5 m), the path's mean fitness beats the
+  straight line's by 0.34, both the robot's and the planner's paths are smooth (0.08
+  curvature sign changes per metre, bound 0.5) despite the sharp edges, the controls'
+  rates change sign at most 0.54 times a second, the robot never enters the forbidden
+  region, and it arrives at the exact target and stays (6.5e-10 m over [100 s, end]; 2.3e-13
+  m with eq 15 as printed) without spinning or chattering.
 
 field: ../fields/costmap_regions.yaml
 
