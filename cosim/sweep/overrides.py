@@ -101,8 +101,10 @@ def run_study_data(sweep: Sweep, point: RunPoint) -> dict:
         data["checks"] = [c for c in data.get("checks") or [] if set(check_variants(c)) <= keep]
         figures = (data.get("outputs") or {}).get("figures")
         if isinstance(figures, dict):  # paper figures of the dropped variants (a sweep draws its own plots)
+            shown = keep | {"base"}
             data["outputs"]["figures"] = {k: f for k, f in figures.items()
-                                          if not isinstance(f, dict) or f.get("variant", "base") in keep | {"base"}}
+                                          if not isinstance(f, dict) or (f.get("variant", "base") in shown
+                                                                         and set(f.get("variants") or []) <= shown)}
     return data
 
 

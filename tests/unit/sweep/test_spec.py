@@ -105,3 +105,18 @@ def test_command_bad_input_exits_2_before_starting_a_cluster(study_dir, capsys):
     assert not (study_dir / "out").exists()
     assert main(["sweep", str(study_dir / "small.yaml"), "--grid", "controller.K1"]) == 2
     assert "expected KEY=V1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).resolve().parents[3]
+                                         / "studies" / "paper").glob("*_sweep.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_sweep_builds_its_runs(path):
+    """Each paper sweep's runs load as studies: dropping the other variants also drops the paper
+    figures that draw them (7.10's figure_57 lists several variants)."""
+    sw = load_sweep(path)
+    points = sw.points()
+    for point in (points[0], points[-1]):
+        loaded = loaded_study(sw, run_study_data(sw, point))
+        figures = loaded.config.outputs.figures if loaded.config.outputs else {}
+        kept = set(loaded.config.variant_names())
+        for spec in (figures or {}).values():
+            assert set(getattr(spec, "variants", None) or []) <= kept
