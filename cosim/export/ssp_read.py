@@ -21,8 +21,9 @@ import os
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
+from typing import Mapping
 
 from cosim.export.description import Experiment, ExportError
 
@@ -140,11 +141,41 @@ def parse_ssd(text: bytes, where: str, read: "callable") -> Structure:
     return Structure(root.get("name") or system.get("name", "ssp"), tuple(components), tuple(connections), experiment)
 
 
-def read_ssp(path: str | os.PathLike):
-    """``(System, Experiment)`` of an .ssp archive, a folder holding SystemStructure.ssd, or an .ssd file."""
+def ssp_experiment(path: str | os.PathLike) -> Experiment:
+    """The DefaultExperiment of an .ssp archive, a folder holding SystemStructure.ssd, or an .ssd
+    file (no FMU is loaded)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "SystemStructure.ssd"
+    if not path.is_file():
+        raise SSPError(f"{path}: no such file")
+    if path.suffix == ".ssd":
+        base = path.parent
+        return parse_ssd(path.read_bytes(), str(path), lambda rel: (base / PurePosixPath(rel)).read_bytes()).experiment
+    try:
+        with zipfile.ZipFile(path) as zf:
+            if "SystemStructure.ssd" not in zf.namelist():
+                raise SSPError(f"{path}: the archive has no SystemStructure.ssd")
+            return parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
+                             lambda rel: zf.read(str(PurePosixPath(rel)))).experiment
+    except zipfile.BadZipFile:
+        raise SSPError(f"{path}: not an SSP archive (a zip with SystemStructure.ssd)") from None
+
+
+def read_ssp(path: str | os.PathLike, values: Mapping[str, Mapping[str, object]] | None = None):
+    """``(System, Experiment)`` of an .ssp archive, a folder holding SystemStructure.ssd, or an .ssd file.
+    ``values`` (component -> variable -> value) overrides or adds to the bound values."""
     from cosim.blocks.fmu_block import FMUBlock, load_fmu
     from cosim.blocks.signals import Gain
     from cosim.system import System
+
+    def bind(structure: Structure, where: str) -> Structure:
+        names = [c.name for c in structure.components]
+        for name in values or {}:
+            if name not in names:
+                raise SSPError(f"{where}: no component {name!r} to set values of; components: {', '.join(names)}")
+        return replace(structure, components=tuple(replace(c, values={**c.values, **(values or {}).get(c.name, {})})
+                                                   for c in structure.components))
 
     path = Path(path)
     if path.is_dir():
@@ -157,7 +188,7 @@ def read_ssp(path: str | os.PathLike):
         def read(rel: str) -> bytes:
             return (base / PurePosixPath(rel)).read_bytes()
 
-        structure = parse_ssd(path.read_bytes(), str(path), read)
+        structure = bind(parse_ssd(path.read_bytes(), str(path), read), str(path))
         fmus = {c.name: base / PurePosixPath(c.source) for c in structure.components}
         return _system(structure, fmus, str(path), FMUBlock, Gain, System, load_fmu)
     try:
@@ -167,8 +198,8 @@ def read_ssp(path: str | os.PathLike):
     with zf, tempfile.TemporaryDirectory(prefix="cosim-ssp-") as tmp:
         if "SystemStructure.ssd" not in zf.namelist():
             raise SSPError(f"{path}: the archive has no SystemStructure.ssd")
-        structure = parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
-                              lambda rel: zf.read(str(PurePosixPath(rel))))
+        structure = bind(parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
+                                   lambda rel: zf.read(str(PurePosixPath(rel)))), str(path))
         fmus = {}
         for c in structure.components:
             member = str(PurePosixPath(c.source))

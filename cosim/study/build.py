@@ -86,6 +86,8 @@ def effective_config(loaded: LoadedStudy, variant: str) -> StudyConfig:
     for what, changes in (("parameters", v.parameters), ("start", v.start)):
         for ref, value in changes.items():
             block, var = ref.split(".", 1)
+            if block not in blocks and cfg.system is not None:
+                continue  # an SSP component: set when the SSP is read (_ssp_blocks checks the name)
             if block not in blocks:
                 raise loaded.error(("variants", variant, what, ref),
                                    f"unknown block {block!r}{_hint(block, list(blocks))}")
@@ -202,6 +204,38 @@ def _signal_block(name: str, spec: Any, channels: list[str], limit: float | None
     raise TypeError(type(spec).__name__)
 
 
+def _ssp_blocks(loaded: LoadedStudy, variant: str, cfg: StudyConfig) -> tuple[dict[str, Any], list[list[str]]]:
+    """The blocks and connections of the study's ``system`` (an SSP, read by
+    :func:`cosim.export.ssp_read.read_ssp`), with the variant's parameters and starts of its components."""
+    from cosim.blocks.fmu_api import FMUError
+    from cosim.export.ssp_read import SSPError, read_ssp
+
+    values: dict[str, dict[str, Any]] = {}
+    where: dict[str, tuple] = {}  # component -> the variant key that first sets one of its values
+    if variant != "base":
+        for what in ("parameters", "start"):
+            for ref, value in getattr(loaded.config.variants[variant], what).items():
+                block, var = ref.split(".", 1)
+                if block not in cfg.blocks:
+                    values.setdefault(block, {})[var] = value
+                    where.setdefault(block, ("variants", variant, what, ref))
+    path = loaded.base / cfg.system
+    try:
+        system, _ = read_ssp(path, values)
+    except SSPError as exc:
+        missing = next((b for b in where if f"no component {b!r}" in str(exc) or f"component {b!r} binds" in str(exc)),
+                       None)
+        raise loaded.error(where[missing] if missing else ("system",), str(exc)) from None
+    except (ValueError, KeyError, FMUError) as exc:
+        raise loaded.error(next(iter(where.values()), ("system",)) if values else ("system",), f"{path}: {exc}") \
+            from None
+    clash = sorted(set(system.blocks) & set(cfg.blocks))
+    if clash:
+        raise loaded.error(("blocks", clash[0]), f"block {clash[0]!r} is also a component of the system {cfg.system!r}")
+    pairs = [[".".join(src), ".".join(dst)] for dst, src in system.sources.items()]
+    return dict(system.blocks), pairs
+
+
 def _blocks(loaded: LoadedStudy, variant: str, cfg: StudyConfig, signals: Mapping[str, Any],
             fields: Mapping[str, Any]) -> dict[str, Any]:
     """The model, FMU and field blocks, with the parameter errors applied."""
@@ -240,6 +274,10 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
     cfg = effective_config(loaded, variant)
     signals = {n: s for n, s in cfg.signals.items() if n not in without}
     blocks = _blocks(loaded, variant, cfg, signals, fields)
+    composed: list[list[str]] = []  # the SSP system's own connections
+    if cfg.system is not None:
+        ssp, composed = _ssp_blocks(loaded, variant, cfg)
+        blocks = {**ssp, **blocks}
 
     def ref(text: str, role: str, path: tuple) -> str:
         block, var = text.split(".", 1)
@@ -250,7 +288,7 @@ def build_system(loaded: LoadedStudy, variant: str, fields: Mapping[str, Any],
             raise loaded.error(path, f"block {block!r} has no {role} {var!r}{_hint(var, list(ports))}")
         return text
 
-    sources: dict[str, str] = {}  # input -> its source, in connection order
+    sources: dict[str, str] = {dst: src for src, dst in composed}  # input -> its source, in connection order
     for i, c in enumerate(cfg.connections):
         src, dst = (s.strip() for s in c.split("->"))
         ref(src, "output", ("connections", i))

@@ -116,7 +116,9 @@ def with_relative_limits(loaded: LoadedStudy, variant: str, fields: dict[str, An
 def _robots(cfg: S.StudyConfig, columns: list[str]) -> list[str]:
     if cfg.outputs.robots is not None:
         return list(cfg.outputs.robots)
-    return [b for b, spec in cfg.blocks.items() if spec.field is None and {f"{b}.x", f"{b}.y", f"{b}.theta"} <= set(columns)]
+    names = list(cfg.blocks) if cfg.system is None else list(dict.fromkeys(c.split(".", 1)[0] for c in columns if "." in c))
+    return [b for b in names if (b not in cfg.blocks or cfg.blocks[b].field is None)
+            and {f"{b}.x", f"{b}.y", f"{b}.theta"} <= set(columns)]
 
 
 def _robot_field(cfg: S.StudyConfig, built: Built, robot: str, fields: dict[str, Any]) -> Any | None:

@@ -492,6 +492,8 @@ class StudyConfig(_Strict):
     description: str = ""
     field: str | dict[str, Any] | None = Field(default=None, description="one field named 'field'")
     fields: dict[str, str | dict[str, Any]] = Field(default={}, description="named fields (one per robot)")
+    system: str | None = Field(default=None, description="an SSP (.ssp archive, folder or .ssd), relative to the "
+                               "study: its components and connections join the study's blocks and connections")
     blocks: dict[str, BlockSpec] = {}
     robots: dict[str, Any] | None = Field(default=None, description="N robots (cosim.study.robots)")
     connections: list[str] = []
@@ -517,8 +519,10 @@ class StudyConfig(_Strict):
     def _fields(self) -> "StudyConfig":
         if self.field is not None and self.fields:
             raise ValueError("give either 'field' or 'fields', not both")
-        if not self.blocks and self.robots is None:
-            raise ValueError("give 'blocks' or 'robots'")
+        if not self.blocks and self.robots is None and self.system is None:
+            raise ValueError("give 'blocks', 'robots' or 'system'")
+        if self.system is not None and self.robots is not None:
+            raise ValueError("give either 'system' (an SSP) or 'robots', not both")
         if "base" in self.variants:
             raise ValueError("'base' is the study itself; name variants otherwise")
         return self
@@ -557,6 +561,8 @@ def load_study(path_or_text: str | Path, source: str | None = None) -> LoadedStu
     data, marks = load_yaml(text, source)
     if not isinstance(data, dict):
         raise StudyError(source, 1, (), "a study is a mapping with keys name, blocks, connections, simulation, ...")
+    if isinstance(data.get("system"), str):
+        data = _ssp_defaults(data, base, source, marks)
     try:
         config = StudyConfig.model_validate(data)
     except ValidationError as exc:
@@ -566,6 +572,27 @@ def load_study(path_or_text: str | Path, source: str | None = None) -> LoadedStu
 
         config = expand(config, source, marks)
     return LoadedStudy(config=config, source=source, base=base, marks=marks)
+
+
+def _ssp_defaults(data: dict, base: Path, source: str, marks: Marks) -> dict:
+    """A study of an SSP system: ``simulation`` defaults to the SSP's DefaultExperiment, and
+    ``fused`` to false (its components are FMUs)."""
+    from cosim.export.ssp_read import SSPError, ssp_experiment
+
+    sim = data.get("simulation")
+    if isinstance(sim, dict):
+        return {**data, "simulation": {"fused": False, **sim}}
+    if sim is not None:
+        return data
+    try:
+        experiment = ssp_experiment(base / data["system"])
+    except SSPError as exc:
+        raise StudyError(source, line_of(marks, ("system",)), ("system",), str(exc)) from None
+    if experiment.start_time != 0.0:
+        raise StudyError(source, line_of(marks, ("system",)), ("system",),
+                         f"the SSP's DefaultExperiment starts at {experiment.start_time:g} s; studies start at 0: "
+                         "give 'simulation:' (stop_time, step)")
+    return {**data, "simulation": {"stop_time": experiment.stop_time, "step": experiment.step_size, "fused": False}}
 
 
 def _all_errors(exc: ValidationError, data: Any, marks: Marks, source: str) -> StudyError:
