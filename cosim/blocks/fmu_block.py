@@ -215,6 +215,7 @@ class FMURun:
     terminated: float | None = None  # the time the FMU ended the simulation at, once it did
     discrete: tuple[_Group, ...] = ()  # model exchange: discrete inputs, set in event mode
     last_discrete: tuple[Any, ...] | None = None  # the discrete inputs' values last set
+    next_change: int = 0  # the block's schedule entries applied so far
 
     @property
     def time(self) -> float:
@@ -230,6 +231,7 @@ class FMUSnapshot:
     me: Any = None
     terminated: float | None = None
     last_discrete: tuple[Any, ...] | None = None
+    next_change: int = 0
 
 
 class FMUBlock(Block):
@@ -241,7 +243,10 @@ class FMUBlock(Block):
     co-simulation). Model exchange: RK4 with ``substeps`` internal steps per communication
     step (at most ``max_step`` long), or scipy's ``solve_ivp`` to ``rtol``: ``integrator="solve_ivp"``
     (RK45), ``"bdf"`` or ``"radau"`` (implicit, for stiff models); state events located to
-    ``event_tolerance`` in time. ``logging`` turns on the FMU's debug log.
+    ``event_tolerance`` in time. ``logging`` turns on the FMU's debug log. ``schedule``: changes
+    of tunable parameters during the run, ``[(time, {"k": 2.0}), ...]``, each applied at the first
+    communication point at or after its time (within 1e-9 of a step), before that step: in an
+    event with its event iteration (model exchange) or before doStep (co-simulation).
 
     ``isolation="process"`` runs the FMU in a child process (:mod:`cosim.blocks.fmu_process`): a
     crash or a call longer than ``call_timeout`` seconds ends the run with an :class:`FMUError`
@@ -256,7 +261,8 @@ class FMUBlock(Block):
                  start: Mapping[str, Any] | None = None, inputs: Mapping[str, Any] | None = None,
                  kind: str | None = None, substeps: int = 1, max_step: float | None = None,
                  integrator: str = "rk4", rtol: float = 1e-8, event_tolerance: float = 1e-12,
-                 logging: bool = False, isolation: str = "auto", call_timeout: float = CALL_TIMEOUT) -> None:
+                 logging: bool = False, isolation: str = "auto", call_timeout: float = CALL_TIMEOUT,
+                 schedule: Sequence[tuple[float, Mapping[str, Any]]] = ()) -> None:
         archive = fmu if isinstance(fmu, FMUArchive) else load_fmu(fmu)
         md = archive.model_description
         self.archive, self.fmu_name = archive, archive.path.name
@@ -316,6 +322,9 @@ class FMUBlock(Block):
         # discrete Real inputs
         self._discrete = {e for v in in_vars if kind == "me"
                           and (v.variability != "continuous" or _group(v) != "Real") for e in _elements(v)}
+        # tunable parameter changes [(time, values by variable)], in time order (names checked here)
+        self.schedule = tuple(sorted(((float(t), self.tunable_values(changes)) for t, changes in schedule),
+                                     key=lambda entry: entry[0]))
 
     # -- declarations -------------------------------------------------------------------
     @staticmethod
@@ -521,6 +530,11 @@ class FMUBlock(Block):
             return state
         self._set_inputs(state, inputs)
         state.cached = None
+        while state.next_change < len(self.schedule) and self.schedule[state.next_change][0] <= t + 1e-9 * h:
+            self._apply(state, self.schedule[state.next_change][1])
+            state.next_change += 1
+        if state.terminated is not None:
+            return state
         if state.me is None:
             if state.instance.do_step(t, h):
                 state.terminated = state.instance.time
@@ -533,6 +547,21 @@ class FMUBlock(Block):
     def set_parameters(self, state: FMURun, values: Mapping[str, Any]) -> FMURun:
         """Change tunable parameters between communication steps (model exchange: in an event at the
         current time, with its event iteration; co-simulation: before the next doStep)."""
+        self._apply(state, self.tunable_values(values))
+        return state
+
+    def _apply(self, state: FMURun, checked: Mapping[str, Any]) -> None:
+        if state.me is None:
+            self._set_values(state.instance, checked)
+        else:
+            state.me.event("parameter", lambda: self._set_values(state.instance, checked))
+            if state.me.terminated:
+                state.terminated = state.me.t
+        state.cached = None
+
+    def tunable_values(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        """``values`` of tunable parameters (by parameter or element name), checked and coerced (by variable
+        name, arrays as whole lists): what set_parameters and ``schedule`` entries set."""
         tunable = [e for e, (n, _) in self._element.items()
                    if self.variables[n].causality == "parameter" and self.variables[n].variability == "tunable"]
         for key in values:
@@ -543,22 +572,14 @@ class FMUBlock(Block):
                                      f"{self.variables[var].variability}, not tunable; set it with params=")
             else:
                 raise _near_miss(self.name, self.fmu_name, "tunable parameter", key, tunable)
-        checked = self._checked_values(self.name, self.fmu_name, values, {}, base=self.values)
-        if state.me is None:
-            self._set_values(state.instance, checked)
-        else:
-            state.me.event("parameter", lambda: self._set_values(state.instance, checked))
-            if state.me.terminated:
-                state.terminated = state.me.t
-        state.cached = None
-        return state
+        return self._checked_values(self.name, self.fmu_name, values, {}, base=self.values)
 
     def get_state(self, state: FMURun) -> FMUSnapshot:
         super().get_state(state)
         inst = state.instance
         fmu_state = inst.get_fmu_state()
         snap = FMUSnapshot(fmu_state, inst.time, state.me.save() if state.me else None, state.terminated,
-                           state.last_discrete)
+                           state.last_discrete, state.next_change)
         weakref.finalize(snap, inst.free_fmu_state, fmu_state)
         return snap
 
@@ -567,6 +588,7 @@ class FMUBlock(Block):
         state.instance.set_fmu_state(snapshot.fmu_state)
         state.instance.time = snapshot.time
         state.terminated, state.last_discrete = snapshot.terminated, snapshot.last_discrete
+        state.next_change = snapshot.next_change
         state.cached = None
         if state.me is not None:
             state.me.restore(snapshot.me)

@@ -99,7 +99,9 @@ typedef int (*real_status_t)(void *, int, double *);
  * state; set in an input event when they changed from din_last; reread[f]: read its
  * no-feedthrough outputs again after such an event), n_post[3f + type] feedthrough outputs
  * (read after the inputs are set). On an FMI error, *fail_fmu / *fail_fn (0 get Real, 1 set,
- * 2 doStep, 3 get Integer, 4 get Boolean, 10 + i the engine's function i) / *fail_status name it;
+ * 2 doStep, 3 get Integer, 4 get Boolean, 10 + i the engine's function i) / *fail_status name it.
+ * Before FMU f's step, its parameter schedule entries e (from sched_cur[f] to sched_end[f]) due by
+ * t are set (sched_n[e] Real values at sched_off[e]; model exchange: in a parameter event);
  * a non-finite value stops after its row. An FMU that ends the simulation (a CS doStep returning
  * Discard or Error with fmi2Terminated true, FMI 3 terminateSimulation, a model-exchange
  * termination request) ends the run: the next row is written, *term_fmu names the FMU and
@@ -117,7 +119,9 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
              const unsigned *in_vr, const int *n_din, const unsigned *din_vr, const int *din_src,
              double *din_last, const int *n_post, const unsigned *post_vr, const int *in_src, int nu,
              const int *u_src, int nc, double *carry, const double *p, double *rows, int *fail_fmu,
-             int *fail_fn, int *fail_status, double *fail_time) {
+             int *fail_fn, int *fail_status, double *fail_time, int *sched_cur, const int *sched_end,
+             const double *sched_t, const int *sched_n, const int *sched_off, const unsigned *sched_vr,
+             const double *sched_v) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
@@ -169,6 +173,15 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
         if (k == n || *term_fmu >= 0) { STEP_release(mem); return k + 1; }
         for (int f = 0; f < nf; f++) {
+            while (sched_cur[f] < sched_end[f] && sched_t[sched_cur[f]] <= t + 1e-9 * h) {
+                int e = sched_cur[f]++;
+                const unsigned *svr = sched_vr + sched_off[e];
+                const double *sv = sched_v + sched_off[e];
+                if (me[f]) {
+                    if (me_input_event(me[f], EV_PARAMETER, svr, sched_n[e], sv)) ME_FAIL(f, k + 1);
+                } else if ((s = SET(f, svr, sched_n[e], sv)) > 1)
+                    FAIL(f, 1, s, k + 1);
+            }
             if (me[f]) {
                 if (!me[f]->terminated && me_advance(me[f], t, h)) ME_FAIL(f, k + 1);
                 if (me[f]->terminated && *term_fmu < 0) { *term_fmu = f; *term_time = me[f]->t; }
@@ -253,6 +266,9 @@ def fmu_loop_unsupported(system: Any) -> str | None:
         if any(i not in b.variables or b.variables[i].type not in ("Real", "Float64")
                for i in _connected_inputs(system, b)):
             return f"FMU block {b.name!r} has connected inputs other than scalar Real (Float64) ones"
+        if any(b.variables[k].type not in ("Real", "Float64") or b.variables[k].shape
+               for _, changes in b.schedule for k in changes):
+            return f"FMU block {b.name!r} schedules parameters other than scalar Real (Float64) ones"
         order = _input_event_order(system, b)
         if order is None or (order and used):
             return (f"model-exchange FMU block {b.name!r}: its discrete inputs' sources and the outputs other "
@@ -377,7 +393,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
             din_last.ctypes.data_as(dbl) if din_last.size else (c_double * 1)(), *vrs(post, owner), src(in_names),
             c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
-            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time))
+            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time), *_schedules(fmus))
         for r in runs:
             if r.me is not None:
                 r.me.pull()
@@ -399,6 +415,23 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
     ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
     types = {f"{b.name}.{o}": b.variables[o].type for b in fmus for o in b.outputs}
     return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events)
+
+
+def _schedules(fmus: list[FMUBlock]) -> list[Any]:
+    """The driver's schedule arguments: per FMU the first and end entry, per entry its time, count
+    and offset into the value references and values."""
+    begin, end, times, counts, offsets, vrs, values = [], [], [], [], [], [], []
+    for b in fmus:
+        begin.append(len(times))
+        for t, changes in b.schedule:
+            times.append(t)
+            counts.append(len(changes))
+            offsets.append(len(vrs))
+            vrs += [b.variables[k].valueReference for k in changes]
+            values += [float(v) for v in changes.values()]
+        end.append(len(times))
+    return [_ints(begin), _ints(end), (c_double * max(len(times), 1))(*times), _ints(counts), _ints(offsets),
+            _ints(vrs, c_uint), (c_double * max(len(values), 1))(*values)]
 
 
 def _last_discrete(run: Any, block: FMUBlock, names: list[str]) -> list[float]:

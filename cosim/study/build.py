@@ -170,10 +170,17 @@ def _fmu_block(loaded: LoadedStudy, name: str, spec: S.BlockSpec, errors: Mappin
     try:
         solver = {k: v for k, v in (("integrator", spec.integrator), ("rtol", spec.rtol), ("isolation", spec.isolation),
                                     ("call_timeout", spec.call_timeout)) if v is not None}
-        return FMUBlock(name, path, params={**spec.parameters, **{k: v for k, (_, v) in errors.items()}},
-                        start=spec.start, inputs=spec.inputs, substeps=spec.substeps, **solver)
+        block = FMUBlock(name, path, params={**spec.parameters, **{k: v for k, (_, v) in errors.items()}},
+                         start=spec.start, inputs=spec.inputs, substeps=spec.substeps, **solver)
     except (ValueError, KeyError, FMUError) as exc:  # FMUError: unsupported or unsafe archives, load failures
         raise loaded.error(("blocks", name), str(exc)) from None
+    for i, change in enumerate(spec.schedule):
+        try:
+            block.schedule = tuple(sorted((*block.schedule, (change.at, block.tunable_values(change.parameters))),
+                                          key=lambda entry: entry[0]))
+        except ValueError as exc:
+            raise loaded.error(("blocks", name, "schedule", i, "parameters"), str(exc)) from None
+    return block
 
 
 def _channels(at: list[str]) -> list[str]:
