@@ -23,7 +23,7 @@ description: >
   time, is 44 m from the target after 75 s (delta_m 2.9 m) and drifts into an obstacle (150
   samples inside). Other C: C = 0.2 leaves the run unaffected (0.012 m after 75 s,
   delta_m 0.27 m), C = 0.05 degrades it (4.2 m from the target after 75 s, delta_m 4.2 m),
-  so in our model the breakdown comes between 80 % and 95 % saturation, not beyond 99.8 %
+  so in our model the breakdown comes between 80 % and 95 % saturation (the sweep: 82-87 %), not beyond 99.8 %
   (studies/paper/7_10_saturation_sweep.yaml maps it).
   Prop 5's Xi is not checked here: the guidance is the normalized direction of -grad V,
   not -grad V, so V is not the potential of the guidance the controller follows.
