@@ -1,7 +1,8 @@
 """Our FMUs and SSPs in other tools: every FMI 2 CS model, the field FMU, a study's loop FMU and a study's SSP
 run in libcosim (libcosimpy), ecos (ecospy) and fmpy and agree with our master (the SSP up to the peers'
-one-step transfer lag, see its test); FMI 3 CS runs in fmpy and ecos (libcosimpy 0.0.6 has no FMI 3
-support: loading an FMI 3 FMU crashes its process, so it is not tried).
+one-step transfer lag, see its test); FMI 3 CS runs in fmpy and ecos. libcosim has no FMI 3 support
+(libcosim issue #741, open; libcosimpy 0.0.6): loading an FMI 3 FMU crashes its process, which a test
+pins in a child process, so a libcosimpy that gains FMI 3 fails it and joins the FMI 3 comparison.
 
 All peers call the same compiled doStep with the same communication points, so they agree to rounding:
 the tolerance is a few ulps of the values (libcosim's integer-nanosecond clock can move a point by 1e-16)."""
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 
 import cosim.models
-from peers import FMU_RUNNERS, ecos_ssp, libcosim_ssp, master_fmu
+from peers import FMU_RUNNERS, ecos_ssp, libcosim_ssp, master_fmu, need
 
 STEP, STOP = 0.02, 1.0
 TOL = 1e-13  # relative to max(1, |value|): a few ulps, far below any one-step difference (> 1e-6 here)
@@ -115,3 +116,22 @@ def test_fmi3_co_simulation_runs_in_the_peers_supporting_fmi3(built, peer):
         outputs = list(model.outputs) if model else ["V", "gx", "gy"]
         reference = master_fmu(built(name, "fmi2_cs"), values, outputs, STEP, STOP)  # the same RK4
         agree(reference, FMU_RUNNERS[peer](path, values, outputs, STEP, STOP), f"{name} (FMI 3 CS) in {peer}")
+
+
+def test_libcosim_cannot_load_fmi3_fmus_yet(built):
+    """The peer's limitation, asserted rather than silently skipped: libcosimpy 0.0.6 dies with a signal
+    (SIGSEGV here) in add_local_slave on an FMI 3 co-simulation FMU (libcosim issue #741). When this
+    fails, libcosim loads FMI 3: add "libcosim" to the FMI 3 test above."""
+    import subprocess
+    import sys
+
+    need("libcosimpy")
+    path = built("ddr_kinematic", "fmi3_cs")
+    script = ("import sys\n"
+              "from libcosimpy.CosimExecution import CosimExecution\n"
+              "from libcosimpy.CosimSlave import CosimLocalSlave\n"
+              "ex = CosimExecution.from_step_size(10_000_000)\n"
+              "index = ex.add_local_slave(CosimLocalSlave(fmu_path=sys.argv[1], instance_name='m'))\n"
+              "print('loaded', index, ex.simulate_until(1_000_000_000))\n")
+    done = subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True, text=True, timeout=120)
+    assert done.returncode < 0 and "loaded" not in done.stdout, (done.returncode, done.stdout, done.stderr[-500:])
