@@ -102,7 +102,9 @@ def common_substitutions(model: Model, ident: str, funs: tuple[ca.Function, ...]
     """The template values the FMI 2 and FMI 3 wrappers share (sizes, sample table, CasADi names)."""
     f, h, fwd = funs
     table = samples.table if samples is not None else np.zeros((1, 0))
+    rk4 = resources.files("cosim.export").joinpath("templates/rk4_step.c").read_text()
     return dict(
+        RK4_STEP=string.Template(rk4).substitute(F_NAME=f.name(), H_NAME=h.name()),
         MODEL_NAME=model.name, MODEL_IDENTIFIER=ident, MODEL_SOURCE=f"{ident}_model.c",
         MODEL_HEADER=f"{ident}_model.h", WRAPPER_SOURCE=f"{ident}.c", STEP_NAME=STEP_NAME,
         NX=len(model.states), NU=len(model.inputs), NP=len(model.params), NY=len(model.outputs),
