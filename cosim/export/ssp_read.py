@@ -21,9 +21,10 @@ import os
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
-from typing import Mapping
+from typing import Callable, Iterator, Mapping
 
 from cosim.export.description import Experiment, ExportError
 
@@ -141,9 +142,11 @@ def parse_ssd(text: bytes, where: str, read: "callable") -> Structure:
     return Structure(root.get("name") or system.get("name", "ssp"), tuple(components), tuple(connections), experiment)
 
 
-def ssp_experiment(path: str | os.PathLike) -> Experiment:
-    """The DefaultExperiment of an .ssp archive, a folder holding SystemStructure.ssd, or an .ssd
-    file (no FMU is loaded)."""
+@contextmanager
+def _opened(path: str | os.PathLike) -> Iterator[tuple[Path, Structure, Callable[[Component, Path], Path]]]:
+    """``(path, structure, fmu)`` of an .ssp archive, a folder holding SystemStructure.ssd, or an
+    .ssd file, while it is open: ``fmu(component, folder)`` is the component's FMU file (taken out
+    of an archive into ``folder``)."""
     path = Path(path)
     if path.is_dir():
         path = path / "SystemStructure.ssd"
@@ -151,15 +154,33 @@ def ssp_experiment(path: str | os.PathLike) -> Experiment:
         raise SSPError(f"{path}: no such file")
     if path.suffix == ".ssd":
         base = path.parent
-        return parse_ssd(path.read_bytes(), str(path), lambda rel: (base / PurePosixPath(rel)).read_bytes()).experiment
+        structure = parse_ssd(path.read_bytes(), str(path), lambda rel: (base / PurePosixPath(rel)).read_bytes())
+        yield path, structure, lambda c, _: base / PurePosixPath(c.source)
+        return
     try:
-        with zipfile.ZipFile(path) as zf:
-            if "SystemStructure.ssd" not in zf.namelist():
-                raise SSPError(f"{path}: the archive has no SystemStructure.ssd")
-            return parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
-                             lambda rel: zf.read(str(PurePosixPath(rel)))).experiment
+        zf = zipfile.ZipFile(path)
     except zipfile.BadZipFile:
         raise SSPError(f"{path}: not an SSP archive (a zip with SystemStructure.ssd)") from None
+
+    def extract(c: Component, folder: Path) -> Path:
+        member = str(PurePosixPath(c.source))
+        if member not in zf.namelist():
+            raise SSPError(f"{path}: component {c.name!r}: {c.source!r} is not in the archive")
+        (folder / f"{c.name}.fmu").write_bytes(zf.read(member))
+        return folder / f"{c.name}.fmu"
+
+    with zf:
+        if "SystemStructure.ssd" not in zf.namelist():
+            raise SSPError(f"{path}: the archive has no SystemStructure.ssd")
+        yield path, parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
+                              lambda rel: zf.read(str(PurePosixPath(rel)))), extract
+
+
+def ssp_experiment(path: str | os.PathLike) -> Experiment:
+    """The DefaultExperiment of an .ssp archive, a folder holding SystemStructure.ssd, or an .ssd
+    file (no FMU is loaded)."""
+    with _opened(path) as (_, structure, _):
+        return structure.experiment
 
 
 def read_ssp(path: str | os.PathLike, values: Mapping[str, Mapping[str, object]] | None = None):
@@ -169,44 +190,14 @@ def read_ssp(path: str | os.PathLike, values: Mapping[str, Mapping[str, object]]
     from cosim.blocks.signals import Gain
     from cosim.system import System
 
-    def bind(structure: Structure, where: str) -> Structure:
+    with _opened(path) as (path, structure, fmu), tempfile.TemporaryDirectory(prefix="cosim-ssp-") as tmp:
         names = [c.name for c in structure.components]
         for name in values or {}:
             if name not in names:
-                raise SSPError(f"{where}: no component {name!r} to set values of; components: {', '.join(names)}")
-        return replace(structure, components=tuple(replace(c, values={**c.values, **(values or {}).get(c.name, {})})
-                                                   for c in structure.components))
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "SystemStructure.ssd"
-    if not path.is_file():
-        raise SSPError(f"{path}: no such file")
-    if path.suffix == ".ssd":
-        base = path.parent
-
-        def read(rel: str) -> bytes:
-            return (base / PurePosixPath(rel)).read_bytes()
-
-        structure = bind(parse_ssd(path.read_bytes(), str(path), read), str(path))
-        fmus = {c.name: base / PurePosixPath(c.source) for c in structure.components}
-        return _system(structure, fmus, str(path), FMUBlock, Gain, System, load_fmu)
-    try:
-        zf = zipfile.ZipFile(path)
-    except zipfile.BadZipFile:
-        raise SSPError(f"{path}: not an SSP archive (a zip with SystemStructure.ssd)") from None
-    with zf, tempfile.TemporaryDirectory(prefix="cosim-ssp-") as tmp:
-        if "SystemStructure.ssd" not in zf.namelist():
-            raise SSPError(f"{path}: the archive has no SystemStructure.ssd")
-        structure = bind(parse_ssd(zf.read("SystemStructure.ssd"), f"{path} (SystemStructure.ssd)",
-                                   lambda rel: zf.read(str(PurePosixPath(rel)))), str(path))
-        fmus = {}
-        for c in structure.components:
-            member = str(PurePosixPath(c.source))
-            if member not in zf.namelist():
-                raise SSPError(f"{path}: component {c.name!r}: {c.source!r} is not in the archive")
-            fmus[c.name] = Path(tmp) / f"{c.name}.fmu"
-            fmus[c.name].write_bytes(zf.read(member))
+                raise SSPError(f"{path}: no component {name!r} to set values of; components: {', '.join(names)}")
+        structure = replace(structure, components=tuple(replace(c, values={**c.values, **(values or {}).get(c.name, {})})
+                                                        for c in structure.components))
+        fmus = {c.name: fmu(c, Path(tmp)) for c in structure.components}
         return _system(structure, fmus, str(path), FMUBlock, Gain, System, load_fmu)  # FMUs extracted on load
 
 
