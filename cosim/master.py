@@ -132,6 +132,13 @@ def _failed(err: FMUError) -> str:
     return f"{err} (the run stopped; rows before t={err.time:.10g} are kept)"
 
 
+def _detached(err: FMUError) -> FMUError:
+    """``err`` without its traceback and context (kept in ``Result.failure``, it must not keep the
+    frames, and through them the blocks and their extracted FMUs, alive)."""
+    err.__traceback__ = err.__context__ = err.__cause__ = None
+    return err
+
+
 def _ended(state: SystemState, times: list[float], messages: list[LogMessage]) -> bool:
     """True when an FMU block ended the simulation in the last step: the last row's time becomes
     the FMU's last successful time and an info message says so."""
@@ -143,11 +150,11 @@ def _ended(state: SystemState, times: list[float], messages: list[LogMessage]) -
     return True
 
 
-def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None, events=None) -> Result:
+def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None, events=None, failure=None) -> Result:
     if stopped:
         messages.append(LogMessage(float(times[-1]) if len(times) else math.nan, stopped.split("'")[1],
                                    "error", stopped))
-    return Result(rec.frame(times, rows), messages, stopped, stats, events or {})
+    return Result(rec.frame(times, rows), messages, stopped, stats, events or {}, failure)
 
 
 def run_blocks(system: System, settings: "Settings") -> Result:
@@ -167,7 +174,7 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     n, h, t0 = settings.steps, settings.step, settings.start_time
     try:
         times, rows = [t0], [rec.values(state)]
-        stopped = None
+        stopped = failure = None
         with progress_bar(n, system.name, "step", settings.progress) as bar:
             for k in range(n):
                 found = None if rec.row_ok(rows[-1]) else rec.problem(np.array(times[-1:]),
@@ -179,7 +186,7 @@ def run_blocks(system: System, settings: "Settings") -> Result:
                 try:
                     state = system.step(t0 + k * h, h, state, ext, settings.algorithm)
                 except FMUError as err:
-                    stopped = _failed(err)
+                    stopped, failure = _failed(err), _detached(err)
                     break
                 times.append(t0 + (k + 1) * h)
                 rows.append(rec.values(state))
@@ -194,7 +201,7 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     finally:
         events = me_events(state.states)
         system.terminate(state)
-    return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped, events)
+    return _finish(rec, times, rows, messages, {"steps": len(times) - 1}, stopped, events, failure)
 
 
 def _compiled_setup(system: System, settings: "Settings") -> tuple[list[LogMessage], _Recorder, np.ndarray]:
@@ -306,7 +313,7 @@ def _variable_loop(system: System, settings: "Settings", messages: list[LogMessa
     t, stop, h = settings.start_time, settings.stop_time, settings.step
     h_min, h_max = settings.min_step, settings.max_step or (stop - t)
     times, rows = [t], [rec.values(state)]
-    stopped, rejected = None, 0
+    stopped, rejected, failure = None, 0, None
     with progress_bar(stop - t, system.name, "s", settings.progress,
                       bar_format="{desc}: {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}]") as bar:
         while t < stop - 1e-12 * max(1.0, abs(stop)):
@@ -318,7 +325,7 @@ def _variable_loop(system: System, settings: "Settings", messages: list[LogMessa
                 half = system.step(t, h / 2, state, ext, "jacobi")
                 two = system.step(t + h / 2, h / 2, half, ext, "jacobi")
             except FMUError as err:
-                stopped = _failed(err)
+                stopped, failure = _failed(err), _detached(err)
                 break
             a = np.array(rec.values(full), dtype=object)[rec.real].astype(float)
             b = np.array(rec.values(two), dtype=object)[rec.real].astype(float)
@@ -348,4 +355,4 @@ def _variable_loop(system: System, settings: "Settings", messages: list[LogMessa
                 state = system.set_state(two, snapshot)
                 h = max(h * max(0.2, 0.9 / math.sqrt(err)) if np.isfinite(err) else h * 0.2, h_min)
     return _finish(rec, times, rows, messages, {"steps": len(times) - 1, "rejected": rejected}, stopped,
-                   me_events(state.states))
+                   me_events(state.states), failure)

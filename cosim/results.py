@@ -30,6 +30,7 @@ class Result:
     stopped: str | None = None
     statistics: dict[str, float] = field(default_factory=dict)
     events: dict[str, list[tuple[float, str]]] = field(default_factory=dict)  # per model-exchange FMU block
+    failure: Exception | None = None  # the FMUError that stopped the run, if one did
 
     def __repr__(self) -> str:
         f = self.frame

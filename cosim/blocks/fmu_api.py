@@ -196,7 +196,11 @@ class Fmi2(Instance):
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self._callbacks))
-        fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        try:
+            fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        except BaseException:  # the sink (and through it the block) must not stay in the global table
+            _FMI2_SINKS.pop(self._log_key, None)
+            raise
         super().__init__(fmu, block, 2, kind)
         d = fmu.dll
         self._get = {"Real": d.fmi2GetReal, "Integer": d.fmi2GetInteger, "Boolean": d.fmi2GetBoolean,

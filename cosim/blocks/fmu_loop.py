@@ -353,7 +353,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
     info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
                    tolerance=settings.rtol, log=messages.append)
     runs: list[Any] = []
-    failure = None
+    failure, err = None, None
     n = settings.steps
     try:
         for b in fmus:
@@ -414,7 +414,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
             b.terminate(r)
     ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
     types = {f"{b.name}.{o}": b.variables[o].type for b in fmus for o in b.outputs}
-    return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events)
+    return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events, err)
 
 
 def _schedules(fmus: list[FMUBlock]) -> list[Any]:
@@ -442,10 +442,12 @@ def _last_discrete(run: Any, block: FMUBlock, names: list[str]) -> list[float]:
 
 def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messages: list[LogMessage],
             failure: str | None = None, ended: tuple[str, float] | None = None,
-            types: dict[str, str] | None = None, events: dict[str, list] | None = None) -> Result:
+            types: dict[str, str] | None = None, events: dict[str, list] | None = None,
+            error: FMUError | None = None) -> Result:
     """The Result in the master's column order, cut before the first non-finite or out-of-bound value;
     ``failure`` (an FMI call that failed after the last row) is the stop reason otherwise; ``ended``:
-    ``(block, time)`` of an FMU that ended the simulation (its last row is at that time)."""
+    ``(block, time)`` of an FMU that ended the simulation (its last row is at that time); ``error``: the
+    FMUError behind ``failure`` (``Result.failure`` when it is the stop reason)."""
     order = list(system.outputs) + [c for c in cols if c not in system.outputs]
     frame = pd.DataFrame(rows, columns=cols)[order]
     times = settings.start_time + np.arange(len(frame)) * settings.step
@@ -478,7 +480,8 @@ def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messa
         elif type_ == "Boolean":
             frame[c] = frame[c].astype(bool)
     frame.insert(0, "time", times)
-    return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)}, events or {})
+    return Result(frame.reset_index(drop=True), messages, stopped, {"steps": max(len(frame) - 1, 0)}, events or {},
+                  error if failure is not None and stopped == failure else None)
 
 
 __all__ = ["LoopCompileError", "fmu_loop_unsupported", "run_fmu_loop"]

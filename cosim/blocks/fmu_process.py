@@ -319,7 +319,7 @@ def serve(conn: Connection) -> None:
         if isinstance(exc, FMUError):
             conn.send(("fmu_error", (exc.block, exc.function, exc.status, exc.time, getattr(exc, "detail", ""))))
         else:
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            conn.send(("error", str(exc)))
 
     method, _, (unzip_dir, block, kind, logging_on) = conn.recv()
     try:

@@ -84,13 +84,18 @@ def _settings(config: S.StudyConfig, quick: bool) -> Any:
 
 
 def _simulate(built: Built, quick: bool, loaded: LoadedStudy | None = None) -> tuple[pd.DataFrame, str | None]:
-    """Simulate one built variant. An FMU failing before the first step (instantiation, an error
-    returned at t = 0) is a StudyError at its block (failures later stop the run, rows kept)."""
+    """Simulate one built variant. An FMU failing before or in the first step (instantiation, an
+    error returned at t = 0, by the first doStep too) is a StudyError at its block naming the FMU
+    file (failures later stop the run, rows kept)."""
     from cosim.blocks.fmu_api import FMUError
     from cosim.simulate import simulate
 
     try:
         result = simulate(built.system, _settings(built.config, quick))
+        if result.failure is not None and not result.statistics.get("steps") and loaded is not None:
+            failure = result.failure
+            fmu = getattr(built.system.blocks.get(failure.block), "fmu_name", None)
+            raise failure.with_file(fmu) if fmu and failure.function else failure
     except FMUError as exc:
         if loaded is None:
             raise
