@@ -8,7 +8,8 @@ All in this run, threads pinned to 1.
 
 The workers are warmed first (one small sweep builds and compiles the batched loop on each;
 its time is printed as the cold start), then the timed sweep of new seeds runs end to end
-(tasks, Parquet parts, summary and plots).
+(tasks, Parquet parts, summary and plots). Then, in this process: where a batched run's CPU
+time goes (vectors and noise, simulation, metrics and checks, rows, Parquet), by cProfile.
 """
 
 from __future__ import annotations
@@ -36,6 +37,41 @@ def _sweep(count: int, start: int):
     sweep = load_sweep(SWEEP, seeds=count)
     sweep.file.sweep.seeds.start = start
     return sweep
+
+
+PHASES = {  # where a batched run's time goes: function (as cProfile names it) -> label
+    "_vectors": "run vectors and noise samples (numpy, per run)",
+    "_same_as_built": "guard: the last run's vectors against its own built study",
+    "run_fused_batch": "simulation: the compiled C loop over the batch (the field is inside the loop)",
+    "_judged": "metrics and checks, vectorised over the batch",
+    "outcome_row": "rows (one dict per run)",
+}
+
+
+def breakdown(sweep, points, size: int, compile: bool) -> dict[str, float]:
+    """CPU seconds per run of each phase of one batched task (cProfile's cumulative times, so a
+    little inflated for the Python parts), then the Parquet part its rows make."""
+    import cProfile
+    import pstats
+
+    from cosim.sweep import dataset
+    from cosim.sweep.runner import describe
+    from cosim.sweep.execute import rows_frame
+
+    prof = cProfile.Profile(timer=time.process_time)
+    prof.enable()
+    results = run_batch(sweep, points, size=size, compile=compile)
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    out = {label: sum(v[3] for k, v in stats.items() if k[2] == name) / len(points) for name, label in PHASES.items()}
+    total = sum(v[3] for k, v in stats.items() if k[2] == "run_batch") / len(points)
+    columns = describe(sweep)[0]
+    cpu = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        dataset.write_part(Path(tmp), rows_frame([r for r, _ in results], columns, sweep.numeric_keys()))
+    out["other (task set-up, plan look-up)"] = total - sum(out.values())
+    out["Parquet: the rows as one DataFrame, one part per task"] = (time.process_time() - cpu) / len(points)
+    return out
 
 
 def main() -> None:
@@ -80,6 +116,7 @@ def main() -> None:
         for p in local[:singles]:
             run_single(sweep, p)
         one_at_a_time = time.perf_counter() - t
+        phases = breakdown(sweep, _sweep(local_runs, 400000).points(), local_runs, compile)
     finally:
         client.close()
         cluster.close()
@@ -93,8 +130,15 @@ def main() -> None:
     print(f"  plain Dask map of single runs:   {dask_map:8.2f} s  {dask_rate:8.1f} runs/s ({len(points)} runs)")
     print(f"  batched, this process (1 core):  {one_batch:8.2f} s  {local_rate:8.1f} runs/s ({len(local)} runs)")
     print(f"  one at a time, this process:     {one_at_a_time:8.2f} s  {single_rate:8.1f} runs/s ({singles} runs)")
-    print(f"  CPU time of batched runs, this process: {1000 * batch_cpu / len(local):.2f} s per 1000 runs "
-          "(the machine's load does not inflate it much; 2 cores share it)")
+    print(f"  CPU time of batched runs, this process: {1000 * batch_cpu / len(local):.2f} ms per run "
+          "(the machine's load does not inflate it much)")
+    print(f"  machine load (1-minute average) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"  where a batched run's CPU time goes (ms per run, one task of {local_runs} runs, this process):")
+    for label, sec in phases.items():
+        print(f"    {1000 * sec:7.3f}  {label}")
+    print(f"  {runs} runs' CPU time alone, shared by 2 idle cores: {batch_cpu / len(local) * runs / 2:.2f} s (the rest "
+          "of the end-to-end time: Dask tasks and transfers, the client's Parquet parts, summary and plots, and the "
+          "machine's other load)")
     print(f"batched sweep on 2 workers (runs/s): ours {rate:.3g} vs plain Dask map of single runs {dask_rate:.3g} "
           f"= {rate / dask_rate:.2f}x")
     print(f"batched, one process (runs/s): ours {local_rate:.3g} vs one at a time {single_rate:.3g} "

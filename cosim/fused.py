@@ -349,10 +349,11 @@ class BatchRunner:
         self.function = compile_function(batch) if compile else batch
 
     def run(self, carry0: np.ndarray, t0: float, n: int, u: np.ndarray, p: np.ndarray,
-            w: np.ndarray) -> np.ndarray:
+            w: np.ndarray, columns: list[int] | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """Rows (runs, n, nrow) at t0 + k h for k < n, as :meth:`Runner.run` gives each run;
         ``carry0`` (runs, nc), ``p`` (runs, np), ``w`` (runs, >= n + 1, nw) samples; at most
-        ``size`` runs (fewer are padded by repeating the last)."""
+        ``size`` runs (fewer are padded by repeating the last). ``columns``: only these row
+        columns, written into ``out`` (runs, n, len(columns)) when given."""
         runs, (h, m, b, f) = len(carry0), (self.step.h, self.chunk, self.size, self.step.function)
         if not 1 <= runs <= b:
             raise ValueError(f"a batch of {runs} runs; this runner takes 1 to {b}")
@@ -364,8 +365,9 @@ class BatchRunner:
         uu = np.ascontiguousarray(np.asarray(u, dtype=float))
         nw = ww.shape[2]
         cs = np.zeros((b, m, f.size1_out(0)))
-        out = np.zeros((b, m, f.size1_out(1)))
-        rows = np.zeros((runs, n, f.size1_out(1)))
+        res = np.zeros((b, m, f.size1_out(1)))
+        cols = slice(None) if columns is None else np.asarray(columns)
+        rows = out if out is not None else np.empty((runs, n, f.size1_out(1) if columns is None else len(columns)))
         k = 0
         while k < n:
             idx = np.minimum(np.arange(k, k + m), n)
@@ -375,10 +377,10 @@ class BatchRunner:
             for i, arg in enumerate((carry, times, uu, wk, wn, pp)):
                 buf.set_arg(i, memoryview(arg))
             buf.set_res(0, memoryview(cs))
-            buf.set_res(1, memoryview(out))
+            buf.set_res(1, memoryview(res))
             trigger()
             take = min(m, n - k)
-            rows[:, k:k + take] = out[:runs, :take]
+            rows[:, k:k + take] = res[:runs, :take][:, :, cols]
             carry = np.ascontiguousarray(cs[:, take - 1])
             k += take
         return rows

@@ -217,34 +217,65 @@ def _compiled_setup(system: System, settings: "Settings") -> tuple[list[LogMessa
     return messages, rec, np.array([float(ext[k]) for k in system.inputs])
 
 
+class BatchResult:
+    """Fused runs computed together (:func:`run_fused_batch`), kept as arrays: ``rows`` (runs, n,
+    columns) at ``times`` (n,), run i valid up to ``lengths[i]`` rows (shorter when it stopped:
+    ``stopped[i]`` names block, variable and time). ``result(i)`` is the Result :func:`run_fused`
+    gives that run; the sweep measures the arrays directly (no DataFrame per run)."""
+
+    def __init__(self, rec: _Recorder, times: np.ndarray, rows: np.ndarray, lengths: np.ndarray,
+                 stopped: list[str | None], messages: list[LogMessage]) -> None:
+        self.columns, self.times, self.rows, self.lengths, self.stopped = rec.columns, times, rows, lengths, stopped
+        self._rec, self._messages = rec, messages
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def result(self, i: int) -> Result:
+        k = int(self.lengths[i])
+        return _finish(self._rec, self.times[:k], self.rows[i, :k], list(self._messages),
+                       {"steps": max(k - 1, 0)}, self.stopped[i])
+
+
+def _batch_chunk(rows: int, largest: int = 1000) -> int:
+    """Steps per mapaccum call: at most ``largest``, splitting ``rows`` into equal chunks (3001 rows
+    take 4 calls of 751 steps, not 4 of 1000 of which the last computes 999 unused steps)."""
+    calls = -(-rows // largest)
+    return -(-rows // calls)
+
+
 def run_fused_batch(system: System, settings: "Settings", x0: np.ndarray, p: np.ndarray, w: np.ndarray,
-                    size: int = 64) -> list[Result]:
+                    size: int = 64) -> BatchResult:
     """Fused runs of ``system`` that differ only in their initial states ``x0`` (runs, nx),
     parameters ``p`` (runs, np) and samples ``w`` (runs, steps + 2, nw), computed ``size`` runs
-    per call (:class:`cosim.fused.BatchRunner`); each Result is the one :func:`run_fused` gives
-    with those values."""
+    per call (:class:`cosim.fused.BatchRunner`); run i's ``result(i)`` is the Result
+    :func:`run_fused` gives with those values."""
     from cosim.fused import batch_runner_for
 
     n, t0 = settings.steps, settings.start_time
-    runner = batch_runner_for(system, settings.step, settings.substeps, size, min(1000, n + 1), settings.compile_c)
+    runner = batch_runner_for(system, settings.step, settings.substeps, size, _batch_chunk(n + 1), settings.compile_c)
     sym = runner.step.sym
     messages, rec, u = _compiled_setup(system, settings)
     names = list(system.outputs) + list(sym.states)
     rec_cols = [names.index(c) for c in rec.columns]
     carry0 = np.hstack([np.asarray(x0, dtype=float), np.tile(sym.d0, (len(x0), 1))])
-    results = []
+    times = t0 + np.arange(n + 1) * settings.step
+    rows = np.empty((len(x0), n + 1, len(rec_cols)))
     for a in range(0, len(x0), size):
-        rows = runner.run(carry0[a:a + size], t0, n + 1, u, p[a:a + size], w[a:a + size])
-        for r in rows:
-            r = r[:, rec_cols]
-            times = t0 + np.arange(r.shape[0]) * settings.step
-            issue = rec.problem(times, r)
-            stopped = None
-            if issue:
-                k, stopped = issue
-                r, times = r[:k], times[:k]
-            results.append(_finish(rec, times, r, list(messages), {"steps": max(len(times) - 1, 0)}, stopped))
-    return results
+        runner.run(carry0[a:a + size], t0, n + 1, u, p[a:a + size], w[a:a + size], rec_cols, rows[a:a + size])
+    lengths, stopped = np.full(len(x0), n + 1), [None] * len(x0)
+    real = rows if rec.real.all() else rows[:, :, rec.real]
+    with np.errstate(over="ignore", invalid="ignore"):
+        suspect = ~np.isfinite(real.sum(axis=(1, 2)))  # a NaN or inf (or a sum that overflows)
+    bounded = np.isfinite(rec.lower[rec.real]) | np.isfinite(rec.upper[rec.real])
+    if bounded.any():
+        b = real[:, :, bounded]
+        suspect |= ((b < rec.lower[rec.real][bounded]) | (b > rec.upper[rec.real][bounded])).any(axis=(1, 2))
+    for i in np.flatnonzero(suspect):  # where and why each such run stopped
+        issue = rec.problem(times, rows[i])
+        if issue:
+            lengths[i], stopped[i] = issue
+    return BatchResult(rec, times, rows, lengths, stopped, messages)
 
 
 def _run_steps(system: System, settings: "Settings", kind: str, option: int | str) -> Result:

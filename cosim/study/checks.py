@@ -38,6 +38,8 @@ class Run:
         """"run stopped at t=...: why" ("" for a run that reached its stop time)."""
         if not self.stopped:
             return ""
+        if not len(self.frame):  # not even the initial values were recorded
+            return f"run stopped at its first sample: {self.stopped}"
         return f"run stopped at t={float(self.frame['time'].iloc[-1]):g}: {self.stopped}"
 
 
@@ -263,6 +265,8 @@ def _field(run: Run, name: str | None) -> Any:
 def measure(m: Any, run: Run) -> float:
     """The value of one measurement (any schema type but ``ratio``) on ``run``."""
     f = run.frame
+    if not len(f):  # a run that stopped at its first sample: nothing to measure (NaN, failed)
+        raise ValueError("no samples: the run stopped at its first sample")
     t = f["time"].to_numpy(dtype=float)
     if isinstance(m, S.FinalDistance):
         return final_distance(f, m.position, m.point, m.by)

@@ -59,6 +59,8 @@ class Expression:
         """Values for every row of a DataFrame that has the named columns."""
         self.check_names(frame.columns)
         n = len(frame)
+        if n == 0:
+            return np.zeros(0)
         if not self.names:
             return np.full(n, float(self.function()()["o0"]))
         args = [frame[c].to_numpy(dtype=float)[None, :] for c in self.names]

@@ -312,7 +312,7 @@ def _write(loaded: LoadedStudy, built: dict[str, Built], outcome: StudyOutcome, 
         figures = write_figures(cfg, built, outcome.runs, tmp)
         summary = {
             "study": cfg.name, "description": cfg.description.strip(), "quick": quick,
-            "stop_time": {v: float(r.frame["time"].iloc[-1]) for v, r in outcome.runs.items()},
+            "stop_time": {v: float(r.frame["time"].iloc[-1]) if len(r.frame) else None for v, r in outcome.runs.items()},
             "metrics": {v: {k: _json(x) for k, x in m.items()} for v, m in outcome.metrics.items()},
             "checks": [c.as_dict() for c in outcome.checks], "passed": outcome.passed, "notes": outcome.notes,
             "figures": figures,

@@ -230,8 +230,9 @@ def _same_as_built(sweep: Sweep, plan: _Plan, point: RunPoint, vectors: dict[str
 
 
 def _simulate_batch(vp: _VariantPlan, x0: np.ndarray, p: np.ndarray, w: np.ndarray, size: int,
-                    compile: bool) -> list:
-    """The batch's Results; compiled C unless ``compile`` is False or no C compiler works."""
+                    compile: bool) -> Any:
+    """The batch's :class:`cosim.master.BatchResult`; compiled C unless ``compile`` is False or no C
+    compiler works."""
     from cosim.master import run_fused_batch
 
     if compile:
@@ -242,11 +243,31 @@ def _simulate_batch(vp: _VariantPlan, x0: np.ndarray, p: np.ndarray, w: np.ndarr
     return run_fused_batch(vp.built.system, vp.settings, x0, p, w, size)
 
 
+def _judged(plan: _Plan, results: dict[str, Any], vectors: list[dict], complete: list[int],
+            run_of) -> dict[int, tuple[dict, list]]:
+    """The metrics and checks of the ``complete`` runs (none stopped), measured over the batch at
+    once (:mod:`cosim.study.batch_measures`); {} when that fails (each run is then judged alone)."""
+    from cosim.study.batch_measures import RunBatch, judge_batch
+
+    if not complete:
+        return {}
+    try:
+        every = len(complete) == len(vectors)  # then no copy of the rows
+        batches = {v: RunBatch(r.times, r.rows if every else r.rows[complete], r.columns,
+                               [vectors[i][v][3] for i in complete]) for v, r in results.items()}
+        judged = judge_batch(plan.loaded.config, batches, lambda k, v: run_of(complete[k], v))
+    except Exception as exc:  # noqa: BLE001 - the runs are judged one by one instead, errors as rows
+        log.debug("batch judging failed (%s); judging run by run", exc)
+        return {}
+    return dict(zip(complete, judged))
+
+
 def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
               size: int = 64, compile: bool = True) -> list[tuple[dict[str, Any], dict]]:
     """Rows of ``points`` (and frames if ``trajectories``): batched when the plan allows, else
     one at a time (also when a batch fails as a whole). ``size`` runs per call (a smaller batch
-    is padded: the same compiled function serves every task); ``compile``: as compiled C."""
+    is padded: the same compiled function serves every task); ``compile``: as compiled C. The
+    runs that reached their stop time are measured together, on the batch's arrays."""
     from cosim.study.run import PlannerPaths, judge, make_run
 
     start = time.perf_counter()
@@ -268,24 +289,33 @@ def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
             x0 = np.array([vec[v][0] for vec in vectors])
             p = np.array([vec[v][1] for vec in vectors])
             w = np.array([vec[v][2] for vec in vectors])
-            results[v] = _simulate_batch(vp, x0, p, w, size, compile) if good else []
+            results[v] = _simulate_batch(vp, x0, p, w, size, compile) if good else None
     except Exception:
         return [run_single(sweep, pt, trajectories) for pt in points]
+    planner = PlannerPaths()
+    made: dict[tuple[int, str], Any] = {}
+
+    def run_of(i: int, v: str):
+        if (i, v) not in made:
+            vp, res = plan.variants[v], results[v].result(i)
+            made[i, v] = make_run(vp.built, res.frame, res.stopped, vp.fields, planner, vectors[i][v][3])
+        return made[i, v]
+
+    complete = [i for i in range(len(good)) if all(r.stopped[i] is None for r in results.values())]
+    judged = _judged(plan, results, vectors, complete, run_of)
     share = (time.perf_counter() - start) / max(len(good), 1)  # the batch's time, shared equally
     out = []
-    planner = PlannerPaths()
     for i, pt in enumerate(good):
         t = time.perf_counter()
         try:
-            runs = {v: make_run(vp.built, results[v][i].frame, results[v][i].stopped, vp.fields, planner,
-                                vectors[i][v][3]) for v, vp in plan.variants.items()}
-            metrics, checks = judge(plan.loaded.config, runs)
+            metrics, checks = judged[i] if i in judged else judge(plan.loaded.config,
+                                                                  {v: run_of(i, v) for v in plan.variants})
         except Exception as exc:
             out.append((failed_row(sweep, pt, _describe(exc), share + time.perf_counter() - t, True), {}))
             continue
-        stopped = {v: r.stop_reason() for v, r in runs.items() if r.stopped}
+        stopped = {v: run_of(i, v).stop_reason() for v, r in results.items() if r.stopped[i]}
         row = outcome_row(sweep, pt, metrics, checks, stopped, share + time.perf_counter() - t, True)
-        out.append((row, {v: r.frame for v, r in runs.items()} if trajectories else {}))
+        out.append((row, {v: run_of(i, v).frame for v in plan.variants} if trajectories else {}))
     out += [run_single(sweep, pt, trajectories) for pt in bad]
     return out
 

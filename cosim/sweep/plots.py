@@ -30,6 +30,14 @@ def _grid(n: int) -> tuple[int, int]:
     return (n + cols - 1) // cols, cols
 
 
+def _tidy(fig: Any, rows: int) -> None:
+    """Room for two-line titles and the tick labels (fixed margins: tight_layout measures every
+    text of every panel, the slowest part of a 16-panel figure)."""
+    height = fig.get_size_inches()[1]
+    fig.subplots_adjust(left=0.07, right=0.98, top=1 - 0.45 / height, bottom=0.35 / height,
+                        hspace=min(0.9, 0.75 * rows * 3.0 / height + 0.2), wspace=0.3)
+
+
 def metric_vs_parameter(out: Path, runs: pd.DataFrame, key: str, log_x: bool, median: bool = True) -> Path | None:
     """Every measurement against swept value ``key`` (runs as dots, the median per value as a line)."""
     cols = [c for c in _measured(runs) if np.isfinite(runs[c].to_numpy(dtype=float)).any()]
@@ -75,7 +83,8 @@ def histograms(out: Path, runs: pd.DataFrame, table: pd.DataFrame) -> Path | Non
     for ax, c in zip(axes.flat, cols):
         y = runs[c].to_numpy(dtype=float)
         y = y[np.isfinite(y)]
-        ax.hist(y, bins=min(50, max(5, len(y) // 10)), color="tab:blue", alpha=0.8)
+        counts, edges = np.histogram(y, bins=min(50, max(5, len(y) // 10)))
+        ax.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)  # one patch, not one per bin
         name = c.split(":", 1)[1]
         title = name
         if name in rates and c.startswith("check:"):
@@ -84,7 +93,7 @@ def histograms(out: Path, runs: pd.DataFrame, table: pd.DataFrame) -> Path | Non
         ax.title.set_fontsize(8)
     for ax in list(axes.flat)[len(cols):]:
         ax.set_visible(False)
-    fig.tight_layout()
+    _tidy(fig, nr)
     path = out / "histograms.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -95,3 +98,38 @@ def test_a_diverging_run_is_failed_with_where_it_stopped(study_dir):
     assert "variant 'base' stopped: run stopped at t=0: block 'controller', variable 'omega_h' = inf is not finite " \
            "at t=0.01" == bad["error"] == single["error"]
     assert not bad["passed:near the centerline"] and bad["check:near the centerline"] != bad["check:near the centerline"]
+
+
+def test_a_run_stopped_at_its_first_sample_is_a_failed_row(study_dir):
+    (study_dir / "sweep.yaml").write_text("study: small.yaml\nvariants: [base]\nsweep:\n  grid:\n"
+                                          "    controller.K1: [1, 1.0e308]\n")  # K1 = 1e308: phi is NaN at t = 0
+    sweep = load_sweep(study_dir / "sweep.yaml")
+    (ok, _), (bad, _) = run_batch(sweep, sweep.points(), size=2, compile=False)
+    single, _ = run_single(sweep, sweep.points()[1])
+    assert ok["status"] == "ok" and bad["status"] == "failed" and bad["batched"] and not single["batched"]
+    assert bad["error"] == single["error"] == ("variant 'base' stopped: run stopped at its first sample: block "
+                                               "'controller', variable 'phi' = nan is not finite at t=0")
+    assert math.isnan(bad["check:near the centerline"]) and math.isnan(bad["metric:base:late_y"])
+    assert not bad["passed"] and not bad["passed:speed"]
+
+
+def test_the_7_3_noise_sweep_batched_gives_every_metric_of_single_runs(monkeypatch):
+    """Every metric and check of paper 7.3's study (sign changes with dead bands, total variation,
+    peak rates, path curvature, bands, overshoot) measured on the batch's arrays at once, against
+    run_study run by run; in CasADi's VM, so equal to the last bit."""
+    sweep = load_sweep(Path(__file__).parents[3] / "studies" / "paper" / "7_3_noise_sweep.yaml", seeds=3)
+    sweep.file.quick = True
+    points = sweep.points()
+    import cosim.study.run as study_run
+
+    with monkeypatch.context() as m:  # complete runs are judged on the arrays, never one by one
+        m.setattr(study_run, "judge", lambda *a: pytest.fail("a complete batched run was judged alone"))
+        batched = run_batch(sweep, points, size=3, compile=False)
+    seen = set()
+    for (row, _), point in zip(batched, points):
+        single, _ = run_single(sweep, point)
+        a, b = _measured(row), _measured(single)
+        assert row["batched"] and a.keys() == b.keys() and len(a) == 10 + 2 * 6 + 1
+        assert a == b
+        seen.add(row["metric:base:phi_total_variation"])
+    assert len(seen) == 3  # each seed its own noise
