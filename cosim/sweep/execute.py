@@ -266,11 +266,9 @@ def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
               size: int = 64, compile: bool = True) -> list[tuple[dict[str, Any], dict]]:
     """Rows of ``points`` (and frames if ``trajectories``): batched when the plan allows, else
     one at a time (also when a batch fails as a whole). ``size`` runs per call (a smaller batch
-    is padded: the same compiled function serves every task); ``compile``: as compiled C. The
-    runs that reached their stop time are measured together, on the batch's arrays."""
-    from cosim.study.run import PlannerPaths, judge, make_run
-
-    start = time.perf_counter()
+    is padded: the same compiled function serves every task); ``compile``: as compiled C. Each
+    group of ``size`` runs is simulated, then the runs of it that reached their stop time are
+    measured together, on the group's arrays (memory: one group's results at a time)."""
     try:
         plan = batch_plan(sweep, points[0])
     except Exception:
@@ -281,15 +279,31 @@ def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
     for pt in points:  # values a batch cannot take (a name instead of a number) run alone
         (good if all(isinstance(v, (int, float)) for _, v in pt.values) else bad).append(pt)
     try:
-        vectors = [{v: _vectors(vp, run_values(sweep, pt)) for v, vp in plan.variants.items()} for pt in good]
-        if good and not _same_as_built(sweep, plan, good[-1], vectors[-1]):
+        last = {v: _vectors(vp, run_values(sweep, good[-1])) for v, vp in plan.variants.items()} if good else {}
+        if good and not _same_as_built(sweep, plan, good[-1], last):
             raise RuntimeError("batched vectors differ from the built system's")
+    except Exception:
+        return [run_single(sweep, pt, trajectories) for pt in points]
+    out = []
+    for a in range(0, len(good), size):
+        out += _group(sweep, plan, good[a:a + size], trajectories, size, compile)
+    return out + [run_single(sweep, pt, trajectories) for pt in bad]
+
+
+def _group(sweep: Sweep, plan: _Plan, points: list[RunPoint], trajectories: bool, size: int,
+           compile: bool) -> list[tuple[dict[str, Any], dict]]:
+    """Rows of at most ``size`` runs simulated in one batch (one at a time if the batch fails)."""
+    from cosim.study.run import PlannerPaths, judge, make_run
+
+    start = time.perf_counter()
+    try:
+        vectors = [{v: _vectors(vp, run_values(sweep, pt)) for v, vp in plan.variants.items()} for pt in points]
         results = {}
         for v, vp in plan.variants.items():
             x0 = np.array([vec[v][0] for vec in vectors])
             p = np.array([vec[v][1] for vec in vectors])
             w = np.array([vec[v][2] for vec in vectors])
-            results[v] = _simulate_batch(vp, x0, p, w, size, compile) if good else None
+            results[v] = _simulate_batch(vp, x0, p, w, size, compile)
     except Exception:
         return [run_single(sweep, pt, trajectories) for pt in points]
     planner = PlannerPaths()
@@ -301,11 +315,11 @@ def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
             made[i, v] = make_run(vp.built, res.frame, res.stopped, vp.fields, planner, vectors[i][v][3])
         return made[i, v]
 
-    complete = [i for i in range(len(good)) if all(r.stopped[i] is None for r in results.values())]
+    complete = [i for i in range(len(points)) if all(r.stopped[i] is None for r in results.values())]
     judged = _judged(plan, results, vectors, complete, run_of)
-    share = (time.perf_counter() - start) / max(len(good), 1)  # the batch's time, shared equally
+    share = (time.perf_counter() - start) / len(points)  # the group's time, shared equally
     out = []
-    for i, pt in enumerate(good):
+    for i, pt in enumerate(points):
         t = time.perf_counter()
         try:
             metrics, checks = judged[i] if i in judged else judge(plan.loaded.config,
@@ -316,7 +330,6 @@ def run_batch(sweep: Sweep, points: list[RunPoint], trajectories: bool = False,
         stopped = {v: run_of(i, v).stop_reason() for v, r in results.items() if r.stopped[i]}
         row = outcome_row(sweep, pt, metrics, checks, stopped, share + time.perf_counter() - t, True)
         out.append((row, {v: run_of(i, v).frame for v in plan.variants} if trajectories else {}))
-    out += [run_single(sweep, pt, trajectories) for pt in bad]
     return out
 
 
