@@ -75,14 +75,37 @@ def hpf_study(n: int, robot: dict, stop: float) -> str:
     return yaml.safe_dump(data, sort_keys=False)
 
 
-def _simulate(n: int, robot: dict, stop: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate())."""
-    from cosim.simulate import Settings, simulate
+FILES_SENSING, SLOTS = 4.0, 6  # the crossing files: local sensing, a neighbour search with 6 slots
+
+
+def files_study(n: int, slots: int | None, stop: float) -> str:
+    """Two files of n/2 kinematic DDRs crossing (one heading +y at x = 4 i, one -y at x = 4 i + 2,
+    14 m apart): bounded density, so a robot has a few others within the sensing radius + skin
+    whatever N (tests/unit/multirobot/test_neighbour_slots.py runs 12 of them)."""
+    members = {}
+    for i in range(n // 2):
+        members[f"n{i}"] = {"target": [4.0 * i, 7.0], "start": {"x": 4.0 * i, "y": -7.0, "theta": math.pi / 2}}
+        members[f"s{i}"] = {"target": [4.0 * i + 2.0, -7.0], "start": {"x": 4.0 * i + 2.0, "y": 7.0, "theta": -math.pi / 2}}
+    conflict = {"R": R, "margin": MARGIN, "sensing": FILES_SENSING, "source": 1.0, "max_speed": SPEED,
+                **({"slots": slots} if slots else {})}
+    data = {"name": f"files {n}", "robots": {**KINEMATIC, "conflict": conflict, "members": members},
+            "simulation": {"stop_time": stop, "step": STEP, "fused": True}, "outputs": {"plots": []}}
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def _system(text: str, name: str):
     from cosim.study.build import build_fields, build_system
     from cosim.study.schema import load_study
 
-    loaded = load_study(hpf_study(n, robot, stop), f"antipodal_{n}.yaml")
-    system = build_system(loaded, "base", build_fields(loaded)).system
+    loaded = load_study(text, name)
+    return build_system(loaded, "base", build_fields(loaded)).system
+
+
+def _simulate(n: int, robot: dict, stop: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate())."""
+    from cosim.simulate import Settings, simulate
+
+    system = _system(hpf_study(n, robot, stop), f"antipodal_{n}.yaml")
     t0 = time.perf_counter()
     result = simulate(system, Settings(stop_time=stop, step=STEP, fused=True))
     wall = time.perf_counter() - t0
@@ -148,18 +171,19 @@ def metrics(t: np.ndarray, p: np.ndarray, heading: np.ndarray, target: np.ndarra
             "max_turn_rate": float(turn.max()), "wall_per_sim_s": wall / float(t[-1])}
 
 
-def step_cost(n: int, robot: dict, steps: int) -> tuple[float, int]:
+def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
+              compiled: bool = False) -> tuple[float, int]:
     """(wall seconds per fused step, CasADi instructions of the step): the fused step function
     (cosim.fused.fused_step, one RK4 step of the whole closed loop) run by a mapaccum over
-    ``steps`` steps, best of three; set-up and compilation are outside the timing."""
-    from cosim.fused import fused_step
-    from cosim.study.build import build_fields, build_system
-    from cosim.study.schema import load_study
+    ``steps`` steps, best of three; set-up and compilation are outside the timing. ``text``: a
+    study instead of the antipodal swap (the slots as filled at its start); ``compiled``: the
+    mapaccum as C (as a run with conflict slots uses it)."""
+    from cosim.fused import compile_function, fused_step
 
-    loaded = load_study(hpf_study(n, robot, 1.0), f"antipodal_{n}.yaml")
-    step = fused_step(build_system(loaded, "base", build_fields(loaded)).system, STEP)
+    step = fused_step(_system(text or hpf_study(n, robot, 1.0), f"step_{n}.yaml"), STEP)
     fun = step.function
     run = fun.mapaccum("run", steps)
+    run = compile_function(run) if compiled else run
     args = [np.concatenate([step.sym.x0, step.sym.d0]), np.arange(steps)[None, :] * STEP,
             *[np.zeros((fun.size1_in(i), 1)) for i in (2, 3, 4)], step.sym.p0]
     best = math.inf
@@ -168,6 +192,32 @@ def step_cost(n: int, robot: dict, steps: int) -> tuple[float, int]:
         run(*args)
         best = min(best, time.perf_counter() - t0)
     return best / steps, int(fun.n_instructions())
+
+
+def files_run(n: int, slots: int | None, stop: float) -> dict:
+    """The crossing files simulated: collisions, arrivals, min separation, wall per step (set-up
+    excluded; the neighbour search's list updates included)."""
+    from cosim.simulate import Settings, simulate
+
+    system = _system(files_study(n, slots, stop), f"files_{n}.yaml")
+    simulate(system, Settings(stop_time=stop, step=STEP, fused=True))  # builds (and compiles) the loop
+    t0 = time.perf_counter()
+    result = simulate(system, Settings(stop_time=stop, step=STEP, fused=True))
+    wall = time.perf_counter() - t0
+    if result.stopped:
+        raise RuntimeError(f"files {n}: {result.stopped}")
+    f = result.frame
+    names = [f"{a}{i}" for i in range(n // 2) for a in "ns"]
+    p = np.stack([f[[f"{r}.x", f"{r}.y"]].to_numpy() for r in names], axis=1)
+    target = np.array([[float(r[1:]) * 4.0 + (2.0 if r[0] == "s" else 0.0), 7.0 if r[0] == "n" else -7.0] for r in names])
+    m = metrics(f["time"].to_numpy(), p, np.stack([f[f"{r}.theta"].to_numpy() for r in names], axis=1), target, wall)
+    return {**m, "wall_per_step": wall / (len(f) - 1), "frame": f}
+
+
+def exponent(ns: list[int], costs: list[float]) -> float:
+    """Slope of log(cost) against log(N), least squares over N >= 4 (N = 2 is mostly overhead)."""
+    keep = [k for k, n in enumerate(ns) if n >= 4] if len(ns) > 2 else list(range(len(ns)))
+    return float(np.polyfit(np.log(np.array(ns)[keep]), np.log(np.array(costs)[keep]), 1)[0])
 
 
 def figures(out: Path, runs: dict, costs: dict) -> None:
@@ -199,6 +249,11 @@ def figures(out: Path, runs: dict, costs: dict) -> None:
         if ns:
             c = np.array([costs[(key, n)] for n in ns]) * 1e6
             ax.loglog(ns, c, style, label=f"HPF fused step, {key} DDRs")
+    for key, style, label in (("files", "^-", "files crossing, every robot evaluated"),
+                              ("files_slots", "v-", f"files crossing, {SLOTS} slots (neighbour search)")):
+        ns = sorted(n for k, n in costs if k == key)
+        if ns:
+            ax.loglog(ns, np.array([costs[(key, n)] for n in ns]) * 1e6, style, label=label)
     ns = sorted(n for k, n in costs if k == "kinematic")
     c0 = costs[("kinematic", ns[0])] * 1e6
     ax.loglog(ns, [c0 * n / ns[0] for n in ns], "k:", label="linear in N")
@@ -242,6 +297,19 @@ def main() -> None:
                         runs[("orca", n)] = (t, p, h, m)  # the last one (jitter 0.1) is the baseline shown
                         rows.append({"method": label, "N": n, **m, "step_cost_us": wall / (len(t) - 1) * 1e6,
                                      "instructions": 0})
+        files = {}
+        for n in kin + ([] if args.smoke else [64]):  # 64: the slots only (every-robot's step takes minutes to build)
+            stop, slots = (8.0 if args.smoke else 26.0), min(SLOTS, n - 1)
+            steps = 50 if args.smoke else 500
+            costs[("files_slots_c", n)], _ = step_cost(n, None, steps, files_study(n, slots, 1.0), compiled=not args.smoke)
+            files[n] = {"slots": files_run(n, slots, stop)}
+            if n in kin:
+                costs[("files", n)], _ = step_cost(n, None, steps, files_study(n, None, 1.0))
+                costs[("files_slots", n)], _ = step_cost(n, None, steps, files_study(n, slots, 1.0))
+                files[n]["all"] = files_run(n, None, stop)
+                files[n]["same"] = all(np.array_equal(files[n]["all"]["frame"][c].to_numpy(),
+                                                      files[n]["slots"]["frame"][c].to_numpy())
+                                       for c in files[n]["all"]["frame"].columns if not c.endswith(".nearest"))
     import pandas as pd
 
     out = Path(args.out)
@@ -256,6 +324,28 @@ def main() -> None:
               f"{r['step_cost_us']:>9.1f}{r['instructions'] or '':>8}")
     print(f"figures and table: {out}/antipodal_trajectories.png, step_cost.png, antipodal.csv")
     big = max(kin)
+    print(f"cost per fused step against N (us, marginal): antipodal swap and crossing files (sensing {FILES_SENSING:g} m) "
+          f"with every robot evaluated (VM), files with {SLOTS} slots (VM, and C as a run uses it); the files runs:")
+    print(f"{'N':>4}{'antip., all':>12}{'files, all':>11}{'slots VM':>10}{'slots C':>9}{'coll.':>6}{'arrived':>9}"
+          f"{'min sep m':>10}{'wall/step us':>13}{'all: wall/step':>15}{'= all-pairs':>12}")
+    for n in sorted(files):
+        r, a = files[n]["slots"], files[n].get("all")
+        cell = (lambda key: f"{costs[(key, n)] * 1e6:.1f}" if (key, n) in costs else "-")
+        every = f"{a['wall_per_step'] * 1e6:.1f}" if a else "-"
+        print(f"{n:>4}{cell('kinematic'):>12}{cell('files'):>11}{cell('files_slots'):>10}{cell('files_slots_c'):>9}"
+              f"{r['collisions']:>6}{r['arrived']:>6}/{n:<2}{r['min_separation']:>10.3f}{r['wall_per_step'] * 1e6:>13.1f}"
+              f"{every:>15}{str(files[n].get('same', '-')):>12}")
+    slot_ns = [n for n in sorted(files) if n - 1 > SLOTS]  # where the slots are used (N - 1 > K)
+    fits = (("files crossing, slots, C", "files_slots_c", slot_ns), ("files crossing, every robot, VM", "files", kin),
+            ("antipodal swap, every robot, VM", "kinematic", kin))
+    for label, key, ns in fits:
+        if len(ns) >= 2:
+            e = exponent(ns, [costs[(key, n)] for n in ns])
+            print(f"cost per step exponent ({label}, N = {ns[0]}..{ns[-1]}): ours {e:.3g} vs quadratic 2.0 = {e / 2.0:.3g}x")
+    bf = files[big]
+    print(f"files crossing N={big} wall time per step, run end to end [us]: ours (slots) "
+          f"{bf['slots']['wall_per_step'] * 1e6:.4g} vs every robot {bf['all']['wall_per_step'] * 1e6:.4g} "
+          f"= {bf['slots']['wall_per_step'] / bf['all']['wall_per_step']:.3g}x")
     ours, base = runs[("kinematic", big)][3], runs[("orca", big)][3]
     orca_step = next(r["step_cost_us"] for r in rows if r["method"] == "ORCA jitter 0.1" and r["N"] == big)
     for label, a, b in (("time until the last robot arrives [s]", ours["last_arrival"], base["last_arrival"]),

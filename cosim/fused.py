@@ -25,6 +25,7 @@ import numpy as np
 
 from cosim.blocks.base import SymbolicBlock
 from cosim.errors import CompositionError
+from cosim.fields.neighbours import SlotOverflow
 
 Ref = tuple[str, str]
 
@@ -297,9 +298,12 @@ class Runner:
         self.function = compile_function(acc) if compile else acc
 
     def run(self, carry0: np.ndarray, t0: float, n: int, u: np.ndarray, p: np.ndarray, w: np.ndarray,
-            on_chunk: Callable[[np.ndarray, np.ndarray], bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
+            on_chunk: Callable[[np.ndarray, np.ndarray], bool] | None = None,
+            schedule=None) -> tuple[np.ndarray, np.ndarray]:
         """Rows (n, nrow) at t0 + k h for k < n and the final carry; ``w`` has n + 1 rows of samples.
-        ``on_chunk(times, rows)`` may return False to stop early (divergence)."""
+        ``on_chunk(times, rows)`` may return False to stop early (divergence). ``schedule`` (a
+        :class:`cosim.fields.neighbours.NeighbourSchedule`) sets the conflict blocks' slots before
+        each chunk and computes a chunk again when its lists did not hold."""
         h, m, f = self.step.h, self.chunk, self.step.function
         buf, trigger = self.function.buffer()
         nw = w.shape[1]
@@ -319,14 +323,33 @@ class Runner:
                 buf.set_arg(i, memoryview(arg))
             buf.set_res(0, memoryview(cs))
             buf.set_res(1, memoryview(out))
-            trigger()
             take = min(m, n - k)
+            if schedule is None:
+                trigger()
+            else:
+                try:
+                    self._scheduled(schedule, trigger, pp, p, carry, float(times[0]), out[:take], cs[take - 1])
+                except SlotOverflow as exc:  # the run stops here: the rows so far go with the message
+                    exc.rows = rows[:k]
+                    raise
             rows[k:k + take] = out[:take]
-            carry = np.ascontiguousarray(cs[take - 1])
+            carry = cs[take - 1].copy()  # not a view: the next call writes cs (and a retried chunk reads carry again)
             if on_chunk is not None and not on_chunk(times[:take], rows[k:k + take]):
                 return rows[:k + take], carry
             k += take
         return rows, carry
+
+
+    def _scheduled(self, schedule, trigger, pp: np.ndarray, p: np.ndarray, carry: np.ndarray, t: float,
+                   out: np.ndarray, end: np.ndarray) -> None:
+        """One chunk with the conflict blocks' slots set at its start, again while its lists did not hold."""
+        nx = self.step.nx
+        for _ in range(8):
+            pp[:] = schedule.parameters(p, carry[:nx], t)
+            trigger()
+            if schedule.accept(np.vstack([out[:, -nx:], end[:nx]])):
+                return
+        raise RuntimeError(f"the neighbour lists did not hold at t={t:g} after 8 tries")
 
 
 class BatchRunner:

@@ -27,6 +27,7 @@ from cosim.blocks.fmu_block import ended_message, me_events, terminated_block
 from cosim.blocks.fmu_loop import LoopCompileError, fmu_loop_unsupported, run_fmu_loop
 from cosim.blocks.base import LogMessage, PortType, RunInfo
 from cosim.errors import RollbackError
+from cosim.fields.neighbours import SlotOverflow
 from cosim.progress import bar as progress_bar
 from cosim.results import Result
 from cosim.system import System, SystemState
@@ -157,10 +158,19 @@ def _finish(rec: _Recorder, times, rows, messages, stats, stopped=None, events=N
     return Result(rec.frame(times, rows), messages, stopped, stats, events or {}, failure)
 
 
+def _slots_need_compiled(system: System) -> None:
+    from cosim.fields.neighbours import has_slots
+
+    if has_slots(system):
+        raise ValueError(f"system {system.name!r}: conflict blocks with slots are filled by the neighbour search "
+                         "between chunks of a compiled run; use fused=True (or the compiled Jacobi loop)")
+
+
 def run_blocks(system: System, settings: "Settings") -> Result:
     """Fixed-step Jacobi or Gauss-Seidel, block by block (or compiled when all native)."""
     if system.is_native and settings.compiled:
         return _run_compiled(system, settings)
+    _slots_need_compiled(system)
     notes: list[LogMessage] = []
     if settings.compiled and settings.algorithm == "jacobi":
         if fmu_loop_unsupported(system) is None:  # native blocks + FMUs: the loop in C
@@ -280,12 +290,27 @@ def run_fused_batch(system: System, settings: "Settings", x0: np.ndarray, p: np.
 
 def _run_steps(system: System, settings: "Settings", kind: str, option: int | str) -> Result:
     """Run a compiled step function (fused or co-simulation step) over the whole horizon."""
+    from cosim.export.description import ExportError
+    from cosim.fields.neighbours import CHUNK_TIME, has_slots, schedule_for
     from cosim.fused import runner_for
 
-    runner = runner_for(system, kind, settings.step, min(settings.chunk, settings.steps + 1), settings.compile_c,
-                        option)
+    chunk, compile = min(settings.chunk, settings.steps + 1), settings.compile_c
+    if has_slots(system):  # the conflict blocks' slots are refilled every CHUNK_TIME; their gathers make the
+        chunk = min(chunk, max(1, int(round(CHUNK_TIME / settings.step))))  # step an MX function, which runs
+        compile = True  # 4-8x faster as C than in CasADi's virtual machine (and compiles in seconds)
+    note = None
+    try:
+        runner = runner_for(system, kind, settings.step, chunk, compile, option)
+    except ExportError as exc:  # no C compiler (or cache): the virtual machine, same numbers
+        if compile == settings.compile_c:
+            raise
+        note = f"conflict slots not compiled ({exc}); running CasADi's virtual machine"
+        runner = runner_for(system, kind, settings.step, chunk, settings.compile_c, option)
     sym = runner.step.sym
+    schedule = schedule_for(system, sym, settings.step)
     messages, rec, u = _compiled_setup(system, settings)
+    if note:
+        messages.append(LogMessage(settings.start_time, system.name, "warning", note))
     n, t0 = settings.steps, settings.start_time
     w = sym.samples(t0, settings.step, n + 2)
     carry0 = np.concatenate([sym.x0, sym.d0])
@@ -303,7 +328,11 @@ def _run_steps(system: System, settings: "Settings", kind: str, option: int | st
 
         names = list(system.outputs) + list(sym.states)
         rec_cols = [names.index(c) for c in rec.columns]
-        rows, _ = runner.run(carry0, t0, n + 1, u, sym.p0, w, on_chunk)
+        try:
+            rows, _ = runner.run(carry0, t0, n + 1, u, sym.p0, w, on_chunk, schedule)
+        except SlotOverflow as exc:  # a robot with more robots in range than slots: the run stops there
+            found.append((done[0], str(exc)))
+            rows = exc.rows
     rows = rows[:, rec_cols]
     times = t0 + np.arange(rows.shape[0]) * settings.step
     stopped = None
@@ -332,6 +361,7 @@ def run_variable(system: System, settings: "Settings") -> Result:
     if blockers:
         raise RollbackError(f"algorithm 'variable' needs every block to save and restore its state; "
                             f"block(s) {', '.join(map(repr, blockers))} cannot (FMI canGetAndSetFMUstate is false)")
+    _slots_need_compiled(system)
     messages, ext, state, rec = _begin(system, settings)
     try:
         return _variable_loop(system, settings, messages, ext, state, rec)

@@ -130,11 +130,12 @@ class ModelBlock(Block):
 
     def to_casadi(self) -> SymbolicBlock:
         m = self.model
-        t = ca.SX.sym("t")
-        x = ca.SX.sym("x", len(m.states))
-        u = ca.SX.sym("u", len(m.inputs))
-        p = ca.SX.sym("p", len(m.params))
-        w, d = ca.SX(0, 1), ca.SX(0, 1)
+        sx = _symbols(m)  # SX, or MX for a model whose functions need it (a gather: conflict slots)
+        t = sx.sym("t")
+        x = sx.sym("x", len(m.states))
+        u = sx.sym("u", len(m.inputs))
+        p = sx.sym("p", len(m.params))
+        w, d = sx(0, 1), sx(0, 1)
         args = [t, x, u, p, w, d]
         names = ["t", "x", "u", "p", "w", "d"]
         return SymbolicBlock(
@@ -155,9 +156,15 @@ def _rk4_cached(model: Model, n: int) -> ca.Function:
     return rk4_steps(model.f, n)
 
 
+def _symbols(model: Model) -> type:
+    """ca.SX for models of SX functions, ca.MX for the others (an MX function takes no SX arguments)."""
+    return ca.MX if model.h.is_a("MXFunction") or model.f.is_a("MXFunction") else ca.SX
+
+
 @lru_cache(maxsize=64)
 def _output_jacobian(model: Model) -> ca.Function:
-    x = ca.SX.sym("x", len(model.states))
-    u = ca.SX.sym("u", len(model.inputs))
-    p = ca.SX.sym("p", len(model.params))
+    sx = _symbols(model)
+    x = sx.sym("x", len(model.states))
+    u = sx.sym("u", len(model.inputs))
+    p = sx.sym("p", len(model.params))
     return ca.Function("dy_du", [x, u, p], [ca.jacobian(model.h(x, u, p), u)])

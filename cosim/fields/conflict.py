@@ -48,7 +48,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from cosim.model import Model, ModelBuilder
+from cosim.model import Model, ModelBuilder, Variable
 
 DEFAULTS = {"R": 0.5, "margin": 0.25, "sensing": 6.0, "circulation": 1.0, "source": 0.3, "eps": 1e-3,
             "max_speed": 1e6}
@@ -139,6 +139,53 @@ def conflict_model(neighbours: int, velocities: bool = False) -> Model:
     return b.build()
 
 
+FAR = 1.0e6  # an empty slot's neighbour position [m]: beyond any sensing radius, so its term is exactly 0
+
+
+def slot_parameter(k: int) -> str:
+    """The parameter naming the neighbour in slot k (1-based): an index 0..n-1 into the block's
+    neighbour inputs x_1..x_n, or n for an empty slot."""
+    return f"slot_{k}"
+
+
+@lru_cache(maxsize=None)
+def conflict_slots_model(neighbours: int, slots: int) -> Model:
+    """The conflict field of one robot with ``neighbours`` others wired in, of which only those in
+    its ``slots`` are evaluated (eq C1-C4 over the slots): cost O(slots), not O(neighbours).
+
+    Same inputs, outputs and field parameters as :func:`conflict_model`, plus one index parameter
+    per slot (:func:`slot_parameter`), set by the neighbour search (:mod:`cosim.fields.neighbours`)
+    to the neighbours within the sensing radius, in input order, the rest empty. The slots'
+    positions are gathered from the inputs (a CasADi MX gather, differentiable in the positions),
+    then :func:`conflict_model` of ``slots`` neighbours is applied: an empty slot (a neighbour at
+    :data:`FAR`) and a neighbour beyond the sensing radius both add exactly 0 (the blend b is 0),
+    so when the slots hold every neighbour in range the guidance equals the all-pairs field's to
+    the last bit; ``nearest`` is then exact below the sensing radius (beyond it, the nearest
+    robot in a slot, or FAR)."""
+    if not 1 <= slots <= neighbours:
+        raise ValueError(f"a conflict field with {neighbours} neighbour(s) takes 1 to {neighbours} slots, got {slots}")
+    full, kernel = conflict_model(neighbours), conflict_model(slots)
+    nfield = len(kernel.params)
+    x = ca.MX.sym("x", 0)
+    u = ca.MX.sym("u", len(full.inputs))
+    p = ca.MX.sym("p", nfield + slots)
+    index = p[nfield:]
+    xs = ca.vertcat(u[4::2], FAR)  # x_1..x_n, then the empty slot's
+    ys = ca.vertcat(u[5::2], FAR)
+    slot_u = ca.vertcat(u[:4], ca.vec(ca.horzcat(xs[index], ys[index]).T))  # x_1, y_1, x_2, y_2, ...
+    y = kernel.h(ca.MX(0, 1), slot_u, p[:nfield])
+    variables = [full.variables[n] for n in full.inputs] + [full.variables[n] for n in full.params]
+    variables += [Variable(slot_parameter(k), "parameter", float(neighbours), "",
+                           f"neighbour in slot {k}: index into x_1..x_{neighbours} ({neighbours}: empty)")
+                  for k in range(1, slots + 1)]
+    variables += [full.variables[n] for n in full.outputs]
+    f = ca.Function("f", [x, u, p], [ca.MX(0, 1)], ["x", "u", "p"], ["xdot"])
+    h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])
+    return Model.from_functions(f"conflict_{neighbours}_slots_{slots}",
+                                f"Conflict-resolving field over {slots} of {neighbours} robot(s) (paper 7.11)",
+                                variables, f, h, full.outputs, ("13", "C1", "C2"))
+
+
 def hand_jacobian(dx: float, dy: float, ux: float, uy: float, a: float, gamma: float, mu: float,
                   eps: float) -> np.ndarray:
     """d(gx, gy)/d(x, y) of one neighbour inside r_in, derived by hand (U held fixed).
@@ -152,16 +199,18 @@ def hand_jacobian(dx: float, dy: float, ux: float, uy: float, a: float, gamma: f
     return np.array([[D.real, D.imag], [D.imag, -D.real]])
 
 
-_FACTORIES: dict[tuple[int, bool], object] = {}
+_FACTORIES: dict[tuple, object] = {}
 
 
-def register_conflict(neighbours: int, velocities: bool = False) -> str:
-    """Register :func:`conflict_model` for ``neighbours`` in :mod:`cosim.models` (once); returns its name."""
+def register_conflict(neighbours: int, velocities: bool = False, slots: int | None = None) -> str:
+    """Register :func:`conflict_model` for ``neighbours`` (with ``slots``: :func:`conflict_slots_model`)
+    in :mod:`cosim.models` (once); returns its name."""
     import cosim.models
 
-    key = (neighbours, velocities)
+    key = (neighbours, velocities, slots)
     if key not in _FACTORIES:
-        _FACTORIES[key] = lambda: conflict_model(neighbours, velocities)
-    name = conflict_model(neighbours, velocities).name
+        _FACTORIES[key] = (lambda: conflict_model(neighbours, velocities)) if slots is None else \
+            (lambda: conflict_slots_model(neighbours, slots))
+    name = _FACTORIES[key]().name
     cosim.models.register(name, "field")(_FACTORIES[key])
     return name

@@ -43,6 +43,8 @@ class ConflictSpec(S._Strict):
     source: float = Field(0.3, ge=0)
     velocities: bool = False
     max_speed: float | None = Field(None, gt=0, description="cap on the guidance speed |g| (eq C4)")
+    slots: int | None = Field(None, ge=1, description="evaluate at most this many robots in range per robot, "
+                              "found by a neighbour search (cost per step O(N slots)); null: every robot")
 
     @model_validator(mode="after")
     def _radii(self) -> "ConflictSpec":
@@ -171,6 +173,13 @@ def expand(config: S.StudyConfig, source: str = "study", marks: dict | None = No
         return StudyError(source, line_of(marks, ("robots", *path)), ("robots", *path), message)
 
     names = list(members)
+    if c.slots is not None and c.slots < len(names) - 1:
+        if c.velocities:
+            raise err(("conflict", "slots"), "slots with sensed velocities are not supported: leave slots out "
+                      "(every robot is evaluated) or sense positions only")
+        if not config.simulation.fused:
+            raise err(("conflict", "slots"), "the neighbour search fills the slots between chunks of a fused run: "
+                      "set simulation.fused: true, or leave slots out")
     for name, m in members.items():
         where = ("members", name) if name in spec.members else ("ring",)
         for suffix in ("", "_controller", "_guidance", "_conflict", "_target"):
@@ -192,10 +201,12 @@ def expand(config: S.StudyConfig, source: str = "study", marks: dict | None = No
             model=ctrl_name, parameters={**spec.controller_parameters, **m.controller_parameters})
         blocks[f"{name}_guidance"] = S.BlockSpec(field=field)
         others = [o for o in names if o != name]
-        model = register_conflict(len(others), c.velocities)
+        slots = c.slots if c.slots is not None and c.slots < len(others) else None
+        model = register_conflict(len(others), c.velocities, slots)
         blocks[f"{name}_conflict"] = S.BlockSpec(model=model, parameters={
             "R": c.R, "margin": c.margin, "sensing": c.sensing, "circulation": c.circulation, "source": c.source,
-            **({"max_speed": c.max_speed} if c.max_speed is not None else {})})
+            **({"max_speed": c.max_speed} if c.max_speed is not None else {}),
+            **(_initial_slots(name, others, members, c, slots, err) if slots else {})})
         wire = [f"{name}.x -> {name}_guidance.x", f"{name}.y -> {name}_guidance.y",
                 f"{name}_guidance.gx -> {name}_conflict.gx0", f"{name}_guidance.gy -> {name}_conflict.gy0",
                 f"{name}.x -> {name}_conflict.x", f"{name}.y -> {name}_conflict.y",
@@ -229,6 +240,25 @@ def expand(config: S.StudyConfig, source: str = "study", marks: dict | None = No
                                                "by": spec.arrive.by}, max=spec.arrive.tolerance))
     return config.model_copy(update={"blocks": blocks, "connections": connections, "checks": checks,
                                      "field": None, "fields": fields})
+
+
+def _initial_slots(name: str, others: list[str], members: dict[str, MemberSpec], c: ConflictSpec, slots: int,
+                   err) -> dict[str, float]:
+    """The slots at the start (the neighbour search refills them during a run; linearization and
+    the first chunk use these): the others within the sensing radius plus the lists' skin."""
+    from cosim.fields.conflict import slot_parameter
+    from cosim.fields.neighbours import SKIN
+
+    def at(m: MemberSpec) -> tuple[float, float]:
+        return float(m.start.get("x", 0.0)), float(m.start.get("y", 0.0))
+
+    x, y = at(members[name])
+    near = [k for k, o in enumerate(others) if math.hypot(at(members[o])[0] - x, at(members[o])[1] - y) <= c.sensing + SKIN]
+    if len(near) > slots:
+        raise err(("conflict", "slots"), f"robot {name!r} starts with {len(near)} robots within the sensing radius "
+                  f"+ {SKIN:g} m, more than {slots} slots")
+    index = near + [len(others)] * (slots - len(near))
+    return {slot_parameter(k + 1): float(i) for k, i in enumerate(index)}
 
 
 def robots_of(config: S.StudyConfig) -> RobotsSpec | None:

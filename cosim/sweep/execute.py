@@ -117,8 +117,10 @@ def _variant_plan(loaded: Any, built: Any, fields: dict, keys: list[str], data: 
     from cosim.fused import symbolic_system
     from cosim.study.run import _settings
 
+    from cosim.fields.neighbours import has_slots
+
     cfg = built.config
-    if not cfg.simulation.fused or built.relative:
+    if not cfg.simulation.fused or built.relative or has_slots(built.system):  # slots: refilled during a run
         return None
     sym = symbolic_system(built.system, cfg.simulation.step)
     errors = {(s.block, k) for s in cfg.signals.values() if isinstance(s, S.ParameterErrorSpec) for k in s.parameters}
