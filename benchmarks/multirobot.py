@@ -101,20 +101,28 @@ def _system(text: str, name: str):
     return build_system(loaded, "base", build_fields(loaded)).system
 
 
-def _simulate(n: int, robot: dict, stop: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate())."""
+def _run(text: str, name: str, stop: float, robots: list[str], warm: bool = False):
+    """(frame, positions (T, N, 2), headings (T, N), wall seconds of simulate()); ``warm``: time a
+    second run (the step function built, and compiled, by the first)."""
     from cosim.simulate import Settings, simulate
 
-    system = _system(hpf_study(n, robot, stop), f"antipodal_{n}.yaml")
+    system = _system(text, f"{name}.yaml")
+    if warm:
+        simulate(system, Settings(stop_time=stop, step=STEP, fused=True))
     t0 = time.perf_counter()
     result = simulate(system, Settings(stop_time=stop, step=STEP, fused=True))
     wall = time.perf_counter() - t0
     if result.stopped:
-        raise RuntimeError(f"antipodal {n}: {result.stopped}")
+        raise RuntimeError(f"{name}: {result.stopped}")
     f = result.frame
-    names = [f"robot{k}" for k in range(1, n + 1)]
-    p = np.stack([f[[f"{r}.x", f"{r}.y"]].to_numpy() for r in names], axis=1)
-    return f["time"].to_numpy(), p, np.stack([f[f"{r}.theta"].to_numpy() for r in names], axis=1), wall
+    p = np.stack([f[[f"{r}.x", f"{r}.y"]].to_numpy() for r in robots], axis=1)
+    return f, p, np.stack([f[f"{r}.theta"].to_numpy() for r in robots], axis=1), wall
+
+
+def _simulate(n: int, robot: dict, stop: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate())."""
+    f, p, heading, wall = _run(hpf_study(n, robot, stop), f"antipodal_{n}", stop, [f"robot{k}" for k in range(1, n + 1)])
+    return f["time"].to_numpy(), p, heading, wall
 
 
 def orca(n: int, stop: float, jitter: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -197,20 +205,10 @@ def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
 def files_run(n: int, slots: int | None, stop: float) -> dict:
     """The crossing files simulated: collisions, arrivals, min separation, wall per step (set-up
     excluded; the neighbour search's list updates included)."""
-    from cosim.simulate import Settings, simulate
-
-    system = _system(files_study(n, slots, stop), f"files_{n}.yaml")
-    simulate(system, Settings(stop_time=stop, step=STEP, fused=True))  # builds (and compiles) the loop
-    t0 = time.perf_counter()
-    result = simulate(system, Settings(stop_time=stop, step=STEP, fused=True))
-    wall = time.perf_counter() - t0
-    if result.stopped:
-        raise RuntimeError(f"files {n}: {result.stopped}")
-    f = result.frame
     names = [f"{a}{i}" for i in range(n // 2) for a in "ns"]
-    p = np.stack([f[[f"{r}.x", f"{r}.y"]].to_numpy() for r in names], axis=1)
+    f, p, heading, wall = _run(files_study(n, slots, stop), f"files_{n}", stop, names, warm=True)
     target = np.array([[float(r[1:]) * 4.0 + (2.0 if r[0] == "s" else 0.0), 7.0 if r[0] == "n" else -7.0] for r in names])
-    m = metrics(f["time"].to_numpy(), p, np.stack([f[f"{r}.theta"].to_numpy() for r in names], axis=1), target, wall)
+    m = metrics(f["time"].to_numpy(), p, heading, target, wall)
     return {**m, "wall_per_step": wall / (len(f) - 1), "frame": f}
 
 
