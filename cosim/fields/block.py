@@ -25,6 +25,7 @@ blend keeps pointing inward and every streamline ends at X_T itself.
 
 from __future__ import annotations
 
+import json
 import pathlib
 from typing import Callable
 
@@ -285,7 +286,9 @@ def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -
 
 
 def parse_field_spec(data: dict, source: str = "field", marks: dict | None = None):
-    """Validate a field mapping (the ``field:`` section of a study, or a field file).
+    """Validate a field mapping (the ``field:`` section of a study, or a field file), strictly:
+    unknown keys, a string or boolean where a number is expected, a fraction for a count, NaN,
+    inf and overflowing numbers are each a FieldError with the key path (and line).
 
     ``marks``: key path -> (line, column) of the YAML the data came from
     (:func:`cosim.study.loader.load_yaml`); errors then name the line.
@@ -299,8 +302,8 @@ def parse_field_spec(data: dict, source: str = "field", marks: dict | None = Non
             raise FieldError(f"{source}: 'field' must be a mapping", prefix)
     if "type" not in data and "workspace" in data:
         data = {**data, "type": "grid"}
-    try:
-        return TypeAdapter(FieldSpec).validate_python(data)
+    try:  # strict as a study (cosim.study.schema): "2" or yes is no number, 2.5 no count, NaN/inf refused
+        return TypeAdapter(FieldSpec).validate_json(json.dumps(data, default=str), strict=True)
     except ValidationError as exc:
         from cosim.study.loader import data_path, line_of  # cosim.study imports cosim.fields
 

@@ -41,7 +41,7 @@ DIRECT_LIMIT = 40_000  # free cells up to which "auto" factorizes (above, multig
 
 
 class DirectionalRegion(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     region: Shape
     direction: Point
 
@@ -49,7 +49,7 @@ class DirectionalRegion(BaseModel):
 class DirectionalSpec(BaseModel):
     """Eq 5: sigma = sigma_f where -grad V . Lambda > 0, else sigma_b, inside the regions Omega'."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     regions: list[DirectionalRegion] = PydField(min_length=1)
     sigma_f: float = PydField(1.0, gt=0)
     sigma_b: float = PydField(0.01, gt=0)
@@ -58,7 +58,7 @@ class DirectionalSpec(BaseModel):
 
 
 class SolverSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     method: Method = "dirichlet"
     tol: float = PydField(1e-8, gt=0, lt=1)
     backend: Literal["auto", "direct", "multigrid"] = "auto"

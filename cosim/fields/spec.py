@@ -23,7 +23,7 @@ from .workspace import Point, WorkspaceSpec
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class GuidanceSpec(_Strict):
