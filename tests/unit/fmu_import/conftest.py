@@ -1,8 +1,10 @@
-"""Session fixtures: the C test FMUs and a CasADi FMI 3 ME FMU, compiled once per session."""
+"""Session fixtures: the C test FMUs and a CasADi FMI 3 ME FMU, compiled once per session; a private
+temporary-files folder per test (private_tmp)."""
 
 from __future__ import annotations
 
 import importlib.util
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -25,3 +27,14 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     paths = {name: build.build_fmu(name, out) for name in build.C_FMUS}
     paths["casadi_osc"] = build.build_casadi_fmu(out)
     return paths
+
+
+@pytest.fixture
+def private_tmp(tmp_path, monkeypatch):
+    """A temporary-files folder of the test's own, to see what is left in it."""
+    folder = tmp_path / "tmp"
+    folder.mkdir()
+    monkeypatch.setenv("TMPDIR", str(folder))
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    yield folder
+    tempfile.tempdir = None

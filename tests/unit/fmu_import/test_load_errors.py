@@ -6,7 +6,6 @@ line with exit 2; no temporary folder left. In process and isolated alike."""
 from __future__ import annotations
 
 import gc
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -22,17 +21,6 @@ from cosim.system import System
 
 TOKEN = "{8c4e810f-0031-4a5b-9d2e-hazard000001}"
 WRONG = "{8c4e810f-0031-4a5b-9d2e-hazard000002}"
-
-
-@pytest.fixture
-def private_tmp(tmp_path, monkeypatch):
-    """A temporary-files folder of the test's own, to see what is left in it."""
-    folder = tmp_path / "tmp"
-    folder.mkdir()
-    monkeypatch.setenv("TMPDIR", str(folder))
-    monkeypatch.setattr(tempfile, "tempdir", None)
-    yield folder
-    tempfile.tempdir = None
 
 
 def mismatched(src: Path, dst: Path) -> Path:

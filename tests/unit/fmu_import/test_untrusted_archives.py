@@ -4,7 +4,6 @@ the file, a study exits 2 with one line, no temporary folder left."""
 from __future__ import annotations
 
 import stat
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -16,17 +15,6 @@ from cosim.blocks.fmu_api import FMUError
 from cosim.blocks.fmu_block import FMUBlock
 from cosim.blocks.untrusted_fmu import FMUArchiveError, check_archive, extract_archive
 from cosim.cli import main
-
-
-@pytest.fixture
-def private_tmp(tmp_path, monkeypatch):
-    """A temporary-files folder of the test's own, to see what is left in it."""
-    folder = tmp_path / "tmp"
-    folder.mkdir()
-    monkeypatch.setenv("TMPDIR", str(folder))
-    monkeypatch.setattr(tempfile, "tempdir", None)
-    yield folder
-    tempfile.tempdir = None
 
 
 def rewrite(src: Path, dst: Path, change=None, extra: dict | None = None, drop=()) -> Path:
