@@ -62,3 +62,36 @@ class FieldBlock(Block):
             h=ca.Function("h", args, [self._vector(u)], names, ["y"]),
             g=ca.Function("g", args, [d], names, ["d_next"]),
             states=(), x0=np.zeros(0), params=(), p0=np.zeros(0))
+
+
+class MovingTargetFieldBlock(Block):
+    """A grid Dirichlet HPF whose target is an input: inputs x, y and the target xt, yt; outputs V, gx, gy.
+    Re-solved (:class:`cosim.fields.moving.MovingTargetField`) when the target enters a new cell; runs in
+    the block-by-block master (its field changes during the run, so it has no fixed symbolic form)."""
+
+    kind = "field"
+
+    def __init__(self, name: str, field: Any) -> None:
+        from cosim.fields.moving import MovingTargetField
+
+        self.field = field
+        self.moving = MovingTargetField(field, wrap=self._caller)
+        super().__init__(name, [Port("x", unit="m"), Port("y", unit="m"),
+                                Port("xt", unit="m", description="target x"),
+                                Port("yt", unit="m", description="target y")],
+                         [Port("V", description="potential"),
+                          Port("gx", unit="m/s", description="-dV/dx (eq 13)"),
+                          Port("gy", unit="m/s", description="-dV/dy (eq 13)")])
+
+    @staticmethod
+    def _caller(fun: ca.Function) -> FastCall:
+        q = ca.MX.sym("q", 4)
+        return FastCall(ca.Function("field", [q], [ca.vertcat(*fun(q[0], q[1], q[2], q[3]))]))
+
+    def initialize(self, info: RunInfo) -> tuple:
+        return ()
+
+    def outputs_at(self, t: float, state: Any, inputs: Mapping[str, Any]) -> dict[str, float]:
+        xt, yt = float(inputs["xt"]), float(inputs["yt"])
+        out = self.moving.function_for(xt, yt)((float(inputs["x"]), float(inputs["y"]), xt, yt))[0]
+        return {"V": float(out[0]), "gx": float(out[1]), "gy": float(out[2])}

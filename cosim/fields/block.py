@@ -94,8 +94,10 @@ class Field:
         return f"Field({self.name!r}, {self.function})"
 
 
-def _guided(name: str, x, y, V, raw_x, raw_y, grad_x, grad_y, target, g: GuidanceSpec) -> ca.Function:
-    """Assemble the block function; raw_* is any positive multiple of -grad V (used for direction)."""
+def _guided(name: str, x, y, V, raw_x, raw_y, grad_x, grad_y, target, g: GuidanceSpec,
+            extra_inputs: tuple = ()) -> ca.Function:
+    """Assemble the block function; raw_* is any positive multiple of -grad V (used for direction).
+    ``extra_inputs``: (name, symbol) pairs after x and y (a moving target's xt, yt)."""
     if g.mode == "gradient":
         gx, gy = grad_x, grad_y  # eq 2: X' = -grad V
     else:
@@ -105,7 +107,8 @@ def _guided(name: str, x, y, V, raw_x, raw_y, grad_x, grad_y, target, g: Guidanc
             rho2 = (x - target[0]) ** 2 + (y - target[1]) ** 2
             slow = ca.sqrt(rho2 / (rho2 + g.radius ** 2))
         gx, gy = g.scale * slow * raw_x / norm, g.scale * slow * raw_y / norm
-    return ca.Function(name, [x, y], [V, gx, gy], ["x", "y"], ["V", "gx", "gy"])
+    return ca.Function(name, [x, y, *(v for _, v in extra_inputs)], [V, gx, gy],
+                       ["x", "y", *(k for k, _ in extra_inputs)], ["V", "gx", "gy"])
 
 
 def _analytic(spec, V_of) -> ca.Function:
@@ -246,15 +249,21 @@ def sink_blend(xp, p, raw, target: np.ndarray, h: float):
 
 
 def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSpec = GuidanceSpec(),
-               spec: object = None) -> Field:
-    """The field block of a solved grid field, its sink at the exact target point (:func:`sink_blend`)."""
+               spec: object = None, moving_target: bool = False) -> Field:
+    """The field block of a solved grid field, its sink at the exact target point (:func:`sink_blend`).
+
+    ``moving_target``: the function takes the target point as inputs too, ``(x, y, xt, yt)``, and puts
+    the sink and the slow-down radius there (the grid values stay those of ``solution``'s target cell:
+    :class:`cosim.blocks.field_block.MovingTargetFieldBlock` re-solves when xt, yt leave that cell)."""
     ws = solution.workspace
     spline = grid_spline(solution)
     x, y, s = spline.casadi(name)
     dsx, dsy = ca.gradient(s, x), ca.gradient(s, y)
     h = max(ws.hx, ws.hy)
     sign = 1.0 if solution.log_u is not None else -1.0  # grad log U, or -grad V: the descent direction
-    raw_x, raw_y, w = sink_blend(ca, (x, y), (sign * dsx, sign * dsy), ws.target, h)
+    extra = (("xt", ca.MX.sym("xt")), ("yt", ca.MX.sym("yt"))) if moving_target else ()
+    target = (extra[0][1], extra[1][1]) if moving_target else ws.target
+    raw_x, raw_y, w = sink_blend(ca, (x, y), (sign * dsx, sign * dsy), target, h)
     if solution.log_u is not None:
         U = ca.exp(s)
         V, gx, gy = 1 - U, U * dsx, U * dsy
@@ -262,7 +271,7 @@ def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSp
         V, gx, gy = s, -dsx, -dsy
     speed = ca.sqrt(gx ** 2 + gy ** 2)
     grad_x, grad_y = (1 - w) * gx + w * speed * raw_x, (1 - w) * gy + w * speed * raw_y  # eq 2, sink at X_T
-    function = _guided(name, x, y, V, raw_x, raw_y, grad_x, grad_y, ws.target, guidance)
+    function = _guided(name, x, y, V, raw_x, raw_y, grad_x, grad_y, target, guidance, extra)
 
     def direction(p: np.ndarray) -> np.ndarray:
         g = sign * spline.gradient(p)

@@ -304,6 +304,15 @@ class Workspace:
         labels = self.components()
         return labels == labels[self.cell_of(self.target)]
 
+    def with_target(self, target) -> "Workspace":
+        """A copy with the target at ``target`` (checked to be in free space)."""
+        new = Workspace.__new__(Workspace)
+        new.__dict__.update(self.__dict__)
+        new.target = np.asarray(target, float)
+        new.spec = self.spec.model_copy(update={"target": tuple(float(v) for v in target)})
+        new._check_points()
+        return new
+
     def with_obstacle(self, shape: Shape) -> "Workspace":
         """A copy with one more obstacle shape (used by the incremental re-solve)."""
         new = Workspace.__new__(Workspace)

@@ -266,6 +266,14 @@ def _blocks(loaded: LoadedStudy, variant: str, cfg: StudyConfig, signals: Mappin
             blocks[name] = _fmu_block(loaded, name, spec, errors.get(name, {}))
         elif spec.field not in fields:
             raise loaded.error(("blocks", name, "field"), f"unknown field {spec.field!r}{_hint(spec.field, list(fields))}")
+        elif spec.target == "input":
+            from cosim.blocks.field_block import MovingTargetFieldBlock
+            from cosim.fields.errors import FieldError
+
+            try:
+                blocks[name] = MovingTargetFieldBlock(name, fields[spec.field])
+            except FieldError as exc:
+                raise loaded.error(("blocks", name, "target"), str(exc)) from None
         else:
             blocks[name] = FieldBlock(name, fields[spec.field])
     return blocks

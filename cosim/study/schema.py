@@ -99,6 +99,8 @@ class BlockSpec(_Strict):
     call_timeout: float | None = Field(default=None, gt=0, le=86400,
                                        description="FMU block with isolation process: seconds an FMI call may take")
     schedule: list[ScheduleSpec] = Field(default=[], description="FMU: tunable parameter changes during the run")
+    target: Literal["fixed", "input"] = Field(
+        default="fixed", description="field block: 'input' adds inputs xt, yt, the target, re-solved as it moves")
 
     @model_validator(mode="after")
     def _one_kind(self) -> "BlockSpec":
@@ -113,6 +115,8 @@ class BlockSpec(_Strict):
             raise ValueError("'schedule' changes tunable parameters of FMU blocks only")
         if self.field is not None and (self.parameters or self.start or self.inputs):
             raise ValueError("a field block takes no parameters, start or inputs")
+        if self.field is None and self.target != "fixed":
+            raise ValueError("'target' applies to field blocks only")
         return self
 
 
