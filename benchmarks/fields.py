@@ -12,10 +12,11 @@ Also: the 50x50 Dirichlet grid, real-time replanning (a target move and a new ob
 (``--cost``: a table and a log-log plot, 256^2 .. 4096^2).
 
 Thread counts: BLAS/OpenMP 1 thread for the baselines (single-threaded), numba 2 threads for ours.
-Times are the best of ``--repeats`` (noisy shared machine); memory is the peak of numpy allocations
-(tracemalloc) during the solve.
+Times are the best of ``--repeats`` (noisy shared machine); memory is the peak resident set size of a
+fresh process that builds the workspace and solves it once (interpreter and libraries included, 0.4 GB).
 
 Usage: python benchmarks/fields.py [--smoke] [--cost 256 512 1024 2048 4096] [--plot cost.png]
+(the cost table allows grids up to COSIM_MAX_MEMORY = 8 GiB unless set: 4096^2 is over the default budget)
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ import os
 import pathlib
 import tempfile
 import time
-import tracemalloc
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -102,15 +102,6 @@ def best(fn, repeats: int) -> tuple[float, object]:
     return min(times), out
 
 
-def peak_bytes(fn) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-
-
 def baselines(problem, method: str, with_splu: bool) -> dict[str, tuple[float, int]]:
     """{name: (seconds, flat cells)}: flat = free cells whose U the baseline leaves below 1e-11 (Dirichlet)."""
     a, b, _ = assemble(problem)
@@ -134,10 +125,10 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
     t, sol = best(lambda: solve(ws, spec), repeats)
     free = ~sol.problem.fixed
     flat = int((~np.isfinite(sol.log_u[free])).sum()) if sol.log_u is not None else 0
-    mem = peak_bytes(lambda: solve(ws, spec)) if memory else 0
+    mem = measured(kind, n)["peak"] if memory else 0  # the same solve alone in a fresh process
     base = baselines(sol.problem, method, with_splu and int(free.sum()) <= SPLU_MAX)
     name = f"{kind} {ws.nx}^2 {method}"
-    extra = f", peak numpy memory {mem / 2**30:.2f} GB" if memory else ""
+    extra = f", peak resident memory {mem / 2**30:.2f} GB in a fresh process" if memory else ""
     print(f"{name}: ours {t:.3f} s ({sol.info.method}, {sol.info.iterations} iterations in {sol.info.solves} solves, "
           f"{flat} flat cells{extra}); " + ", ".join(f"{k} {v[0]:.3f} s ({v[1]} flat cells)" for k, v in base.items()))
     if sol.info.note:
@@ -149,33 +140,68 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
     return t
 
 
+def one_solve(kind: str, n: int) -> dict:
+    """One Dirichlet solve in this process (run in a fresh subprocess by :func:`measured`): seconds and
+    peak resident memory, before the solve (interpreter, workspace) and at its end."""
+    import resource
+
+    ensure_compiled()
+    numba.set_num_threads(2)
+    solve(workspace("maze", 98), SolverSpec(backend="multigrid"))  # warm: every kernel loaded
+    ws = workspace(kind, n)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    t0 = time.perf_counter()
+    sol = solve(ws, SolverSpec(backend="multigrid"))
+    t = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    free = ~sol.problem.fixed
+    return {"seconds": t, "before": before, "peak": peak, "cells": ws.nx * ws.ny,
+            "flat": int((~np.isfinite(sol.log_u[free])).sum()), "note": sol.info.note}
+
+
+def measured(kind: str, n: int) -> dict:
+    """:func:`one_solve` in a fresh process (peak memory of that solve alone; grids up to 8 GiB allowed)."""
+    import json
+    import subprocess
+    import sys
+
+    env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(8 << 30))}
+    out = subprocess.run([sys.executable, __file__, "--one", kind, str(n)], capture_output=True, text=True, env=env,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def cost_table(sizes: list[int], plot: str | None) -> None:
-    print(f"\ncost against grid size (Dirichlet, ours, 2 threads; seconds and microseconds per cell)")
-    print(f"{'n':>6}" + "".join(f"{k:>22}" for k in ("open", "cluttered", "maze")))
-    rows = {}
+    print("\ncost against grid size (Dirichlet, log U everywhere; ours, 2 threads; each solve in a fresh process)")
+    print(f"{'n':>6}" + "".join(f"{k:>36}" for k in ("open", "cluttered", "maze")))
+    rows: dict[str, list[dict]] = {}
     for n in sizes:
         cells = []
         for kind in ("open", "cluttered", "maze"):
-            ws = workspace(kind, n)
-            t, _ = best(lambda: solve(ws, SolverSpec(backend="multigrid")), 1)
-            rows.setdefault(kind, []).append(t)
-            cells.append(f"{t:10.3f} s {t / (ws.nx * ws.ny) * 1e6:7.3f} us")
-        print(f"{n:>6}" + "".join(f"{c:>22}" for c in cells))
+            r = measured(kind, n)
+            rows.setdefault(kind, []).append(r)
+            cells.append(f"{r['seconds']:8.2f} s {r['seconds'] / r['cells'] * 1e6:6.2f} us {r['peak'] / 2**30:6.2f} GB")
+        print(f"{n:>6}" + "".join(f"{c:>36}" for c in cells), flush=True)
+    print("(seconds, microseconds per cell, peak resident memory of the process)")
     if plot:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(5, 4))
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.8))
         cells = np.asarray(sizes, float) ** 2
-        for kind, ts in rows.items():
-            ax.loglog(cells, ts, "o-", label=kind)
-        ax.loglog(cells, rows["open"][0] * cells / cells[0], "k--", lw=0.8, label="O(N)")
-        ax.set_xlabel("grid cells N")
-        ax.set_ylabel("solve time [s]")
-        ax.set_title("Dirichlet HPF, rescaled multigrid")
-        ax.legend(loc="upper left", fontsize=8)
+        for kind, rs in rows.items():
+            ax.loglog(cells, [r["seconds"] for r in rs], "o-", label=kind)
+            bx.loglog(cells, [r["peak"] / 2**30 for r in rs], "o-", label=kind)
+        ref = rows["open"][0]["seconds"]
+        ax.loglog(cells, ref * cells / cells[0], "k--", lw=0.8, label="O(N)")
+        for a, label in ((ax, "solve time [s]"), (bx, "peak resident memory [GB]")):
+            a.set_xlabel("grid cells N")
+            a.set_ylabel(label)
+            a.grid(True, which="both", lw=0.3)
+            a.legend(loc="upper left", fontsize=8)
+        fig.suptitle("Dirichlet HPF, log U by rescaled multigrid (benchmarks/fields.py --cost)", fontsize=9)
         fig.savefig(plot, dpi=120, bbox_inches="tight")
         print(f"wrote {plot}")
 
@@ -217,7 +243,13 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--cost", type=int, nargs="*", default=None, help="grid sizes of the cost table")
     ap.add_argument("--plot", help="write the cost log-log plot here")
+    ap.add_argument("--one", nargs=2, metavar=("KIND", "N"), help=argparse.SUPPRESS)  # one solve (subprocess)
     args = ap.parse_args()
+    if args.one:
+        import json
+
+        print(json.dumps(one_solve(args.one[0], int(args.one[1]))))
+        return
     t0 = time.perf_counter()
     compile_s = ensure_compiled()
     print(f"kernels ready in {compile_s:.1f} s (not part of any solve time)")

@@ -29,11 +29,18 @@ def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None
     """The solution with ``shape`` added, re-solved in its bounding box grown by ``margin`` cells
     on each side (default: three times the obstacle's size plus 8).
 
-    An approximation: the box edge keeps the old values, and the change an obstacle makes
-    decays only slowly (log-like for an absorbing Dirichlet obstacle), so the error falls
-    with the margin; the default keeps it to a few percent of the change.  Dirichlet-type
-    fields are re-solved for log U (:func:`~cosim.fields.solvers.dirichlet_log_u`, exact in
-    every cell however flat), the box edge data scaled by their largest value.
+    An approximation: the box edge and everything outside the box keep the old values, while
+    the change an obstacle makes decays only slowly (log-like for an absorbing Dirichlet
+    obstacle), so the error falls with the margin but not fast.  Measured with the default
+    margin, largest error over all free cells against a full re-solve, as a fraction of the
+    largest change the obstacle makes (tests/unit/fields/test_field_incremental_cli.py cases):
+    Dirichlet V 1.5-5.5 % (``studies/fields/cluttered_7_10.yaml``), but log U -- what the
+    guidance direction is computed from -- 11-24 % there and 40 % on the 98 x 98 maze (22 %
+    inside the box); eq 1 V 18-27 % (``neumann.yaml``).  Use it to react fast, and a full or
+    wider (``margin``) re-solve when accuracy matters; for small grids
+    :class:`cosim.fields.replan.Replanner` is exact.  Dirichlet-type fields are re-solved for
+    log U (:func:`~cosim.fields.solvers.dirichlet_log_u`, resolved in every cell however
+    flat), the box edge data scaled by their largest value.
     """
     if solution.spec.method == "directional":
         raise ValueError("incremental update is not available for method 'directional' (sigma depends on V globally)")

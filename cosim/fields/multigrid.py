@@ -18,6 +18,7 @@ correction to zero.  With these, 8-10 CG iterations reach 1e-8 from 64^2 to
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 import types
@@ -33,6 +34,7 @@ import scipy.linalg  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
+log = logging.getLogger(__name__)
 _COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to call) / large grids
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned at 512^2: 0.5 -> 14, 1.5 -> 9 iterations)
 
@@ -487,6 +489,7 @@ def _split_blocks(cx, cy, free, active):  # pragma: no cover - compiled
 
 SPLIT_FRACTION = 0.01  # stop coarsening where more coarse cells than this would merge separated regions
 COARSE_DIRECT_MAX = 65_536  # ... if the level is at most this large (it is then factorized by sparse LU)
+SLOW_COARSE = 16_384  # a factorized coarse level larger than this is logged as a warning (a slower path)
 
 
 class MultigridPreconditioner:
@@ -508,6 +511,10 @@ class MultigridPreconditioner:
                 break
             self.levels.append(_coarsen(lv))
         self._coarse_inverse()
+        if self.stopped_at_split and self._coarse_cells.size > SLOW_COARSE:
+            log.warning("multigrid: coarsening stopped at a %dx%d level (%d free cells) because coarser cells would "
+                        "merge regions separated by walls; that level is factorized by sparse LU (slower than "
+                        "multigrid, memory grows with it)", *self.levels[-1].free.shape, self._coarse_cells.size)
         self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
         self._f = [np.zeros(lv.diag.shape) for lv in self.levels]
         self._e = [np.zeros(lv.diag.shape) for lv in self.levels]

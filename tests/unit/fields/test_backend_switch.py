@@ -36,3 +36,30 @@ def test_auto_switches_at_direct_limit():
     ref, _ = solve_linear(above, "direct")
     assert np.max(np.abs(u_above - ref)) < 1e-6
     assert np.max(u_at) == 1.0 and 0 < u_at[1, 101] < 1  # the direct solve conducts heat from the hot cell
+
+
+def test_a_large_factorized_coarse_level_is_logged_as_a_slower_path(caplog, monkeypatch):
+    """Coarsening that stops at a split (walls between coarse cells) factorizes that level: above
+    SLOW_COARSE free cells the program says so (measured coarse levels: <= 2 624 cells on the benchmark maps)."""
+    import logging
+
+    from cosim.fields import multigrid
+
+    ny = nx = 64
+    fixed = np.zeros((ny, nx), bool)
+    fixed[:, 1::2] = True  # one-cell walls every other column: 2x2 coarsening would merge the corridors
+    fixed[0, 0::2] = False
+    values = np.zeros((ny, nx))
+    fixed[0, 0], values[0, 0] = True, 1.0
+    cx, cy = np.ones((ny, nx + 1)), np.ones((ny + 1, nx))
+    cx[:, 1:-1][:, 0::2] = 0.0  # no-flux walls: faces into the wall columns
+    cx[:, 1:-1][:, 1::2] = 0.0
+    problem = GridProblem(cx, cy, fixed, values, fixed & (values > 0))
+    with caplog.at_level(logging.WARNING, logger="cosim.fields.multigrid"):
+        mg = multigrid.MultigridPreconditioner(problem)
+    assert mg.stopped_at_split and mg._coarse_cells.size <= multigrid.SLOW_COARSE and not caplog.records
+    monkeypatch.setattr(multigrid, "SLOW_COARSE", 100)
+    with caplog.at_level(logging.WARNING, logger="cosim.fields.multigrid"):
+        multigrid.MultigridPreconditioner(problem)
+    (rec,) = caplog.records
+    assert "coarsening stopped" in rec.getMessage() and "sparse LU" in rec.getMessage()

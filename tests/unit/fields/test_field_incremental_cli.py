@@ -32,6 +32,10 @@ def test_local_resolve_matches_full_resolve(studies, name, center):
     # shifts V everywhere (the obstacle changes the resistance between start and target), so
     # there a local box captures only about 75%
     assert err < (0.1 if sol.log_u is not None else 0.3) * change
+    if local.log_u is not None:  # log U, where the guidance direction comes from, less well: measured 11-24 %
+        err_log = np.abs(local.log_u[free] - full.log_u[free]).max()
+        change_log = np.abs(sol.log_u[free] - full.log_u[free]).max()
+        assert 0.05 * change_log < err_log < 0.3 * change_log
     wider, _ = add_obstacle(sol, shape, margin=60)
     assert np.abs(wider.V - full.V)[free].max() < err  # and more with a wider box
     if local.log_u is not None:  # and far from the obstacle the old digits survive untouched
