@@ -140,20 +140,40 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
     return t
 
 
+def _status(key: str) -> int | None:
+    """A /proc/self/status memory figure in bytes (Linux), None elsewhere."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
 def one_solve(kind: str, n: int) -> dict:
-    """One Dirichlet solve in this process (run in a fresh subprocess by :func:`measured`): seconds and
-    peak resident memory, before the solve (interpreter, workspace) and at its end."""
+    """One Dirichlet solve in this process (run in a fresh subprocess by :func:`measured`): seconds, the
+    resident memory before the solve (interpreter, libraries, workspace) and the peak during it (Linux:
+    the peak is reset just before the solve, so compiling or loading the kernels does not count)."""
     import resource
 
     ensure_compiled()
     numba.set_num_threads(2)
     solve(workspace("maze", 98), SolverSpec(backend="multigrid"))  # warm: every kernel loaded
     ws = workspace(kind, n)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")  # reset the peak (VmHWM) to the current resident size
+        before = _status("VmRSS")
+    except OSError:
+        before = None
     t0 = time.perf_counter()
     sol = solve(ws, SolverSpec(backend="multigrid"))
     t = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    peak = _status("VmHWM") if before is not None else None
+    if peak is None:  # no /proc: the process's high-water mark (may include the kernels' compilation)
+        before = peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     free = ~sol.problem.fixed
     return {"seconds": t, "before": before, "peak": peak, "cells": ws.nx * ws.ny,
             "flat": int((~np.isfinite(sol.log_u[free])).sum()), "note": sol.info.note}
