@@ -16,7 +16,7 @@ Times are the best of ``--repeats`` (noisy shared machine); memory is the peak r
 fresh process that builds the workspace and solves it once (interpreter and libraries included, 0.4 GB).
 
 Usage: python benchmarks/fields.py [--smoke] [--cost 256 512 1024 2048 4096] [--plot cost.png]
-(the cost table allows grids up to COSIM_MAX_MEMORY = 8 GiB unless set: 4096^2 is over the default budget)
+(the cost table sets COSIM_MAX_MEMORY = 16 GiB unless set: the 600 B/cell budget estimate of 4096^2 is over the default)
 """
 
 from __future__ import annotations
@@ -180,12 +180,14 @@ def one_solve(kind: str, n: int) -> dict:
 
 
 def measured(kind: str, n: int) -> dict:
-    """:func:`one_solve` in a fresh process (peak memory of that solve alone; grids up to 8 GiB allowed)."""
+    """:func:`one_solve` in a fresh process (the peak memory of that solve alone)."""
     import json
     import subprocess
     import sys
 
-    env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(8 << 30))}
+    # the workspace check budgets 600 B per cell (cosim.limits), 9.4 GiB at 4096^2; this solver measures ~250:
+    # allow 16 GiB unless set, and report the measured peak against the 8 GB target
+    env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(16 << 30))}
     out = subprocess.run([sys.executable, __file__, "--one", kind, str(n)], capture_output=True, text=True, env=env,
                          check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
