@@ -206,26 +206,32 @@ def cost_table(sizes: list[int], plot: str | None) -> None:
         print(f"{n:>6}" + "".join(f"{c:>36}" for c in cells), flush=True)
     print("(seconds, microseconds per cell, peak resident memory of the process)")
     if plot:
-        import matplotlib
+        plot_cost(sizes, rows, plot)
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
 
-        fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.8))
-        cells = np.asarray(sizes, float) ** 2
-        for kind, rs in rows.items():
-            ax.loglog(cells, [r["seconds"] for r in rs], "o-", label=kind)
-            bx.loglog(cells, [r["peak"] / 2**30 for r in rs], "o-", label=kind)
-        ref = rows["open"][0]["seconds"]
-        ax.loglog(cells, ref * cells / cells[0], "k--", lw=0.8, label="O(N)")
-        for a, label in ((ax, "solve time [s]"), (bx, "peak resident memory [GB]")):
-            a.set_xlabel("grid cells N")
-            a.set_ylabel(label)
-            a.grid(True, which="both", lw=0.3)
-            a.legend(loc="upper left", fontsize=8)
-        fig.suptitle("Dirichlet HPF, log U by rescaled multigrid (benchmarks/fields.py --cost)", fontsize=9)
-        fig.savefig(plot, dpi=120, bbox_inches="tight")
-        print(f"wrote {plot}")
+def plot_cost(sizes: list[int], rows: dict[str, list[dict]], path: str) -> None:
+    """The log-log plot of solve time and peak memory against grid cells."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig.subplots_adjust(wspace=0.35)
+    cells = np.asarray(sizes, float) ** 2
+    for kind, rs in rows.items():
+        ax.loglog(cells, [r["seconds"] for r in rs], "o-", label=kind)
+        bx.loglog(cells, [r["peak"] / 2**30 for r in rs], "o-", label=kind)
+    ref = rows["open"][0]["seconds"]
+    ax.loglog(cells, ref * cells / cells[0], "k--", lw=0.8, label="O(N)")
+    for a, label in ((ax, "solve time [s]"), (bx, "peak resident memory [GB]")):
+        a.set_xlabel("grid cells N")
+        a.set_ylabel(label)
+        a.grid(True, which="both", lw=0.3)
+        a.legend(loc="upper left", fontsize=8)
+    fig.suptitle("Dirichlet HPF, log U by rescaled multigrid (benchmarks/fields.py --cost)", fontsize=9)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    print(f"wrote {path}")
 
 
 def replanning(lines: list[str], smoke: bool) -> None:
