@@ -165,3 +165,17 @@ def _pin_all() -> None:
 
 if __name__ == "__main__":
     _pin_all()
+
+
+def test_readme_table_counts_match_the_pinned_checks():
+    """The README's study table says `passing / total` for each study: total = the pinned checks,
+    passing = total minus the known failures (so a change of verdict must update the table)."""
+    import re
+
+    readme = (STUDIES.parents[1] / "README.md").read_text(encoding="utf-8")
+    pinned = json.loads(VALUES.read_text())
+    for study in EXPECTED:
+        m = re.search(r"\| `%s` \|(?:[^|]*\|)? (\d+) / (\d+) \|" % study, readme)
+        assert m, f"README.md has no table row for {study}"
+        total = len(pinned[study])
+        assert (int(m.group(1)), int(m.group(2))) == (total - len(KNOWN_FAILURES.get(study, {})), total), study
