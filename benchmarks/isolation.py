@@ -47,11 +47,12 @@ def plant(fmu: Path, isolation: str) -> System:
 
 
 def per_step(fmu: Path, isolation: str, steps: int, reps: int, compiled: bool = False) -> tuple[float, np.ndarray]:
-    """Best microseconds per step over ``reps`` runs (the child's start included once per run,
-    so it is also timed separately and taken out), and the last run's final row."""
+    """Microseconds per step: the fastest of ``reps`` long runs minus the fastest of ``reps`` one-step
+    runs (the set-up, the child's start included, taken out by its own best time, so that one slow
+    start cannot make the difference negative), and the last long run's final row."""
     settings = Settings(stop_time=steps * STEP, step=STEP, compiled=compiled)
     start = Settings(stop_time=STEP, step=STEP, compiled=compiled)  # set-up and one step
-    best, row = float("inf"), None
+    setup, run, row = float("inf"), float("inf"), None
     simulate(plant(fmu, isolation), start)  # warm-up (the compiled loop is compiled and cached here)
     for _ in range(reps):
         t0 = time.perf_counter()
@@ -60,9 +61,9 @@ def per_step(fmu: Path, isolation: str, steps: int, reps: int, compiled: bool = 
         result = simulate(plant(fmu, isolation), settings)
         t2 = time.perf_counter()
         assert result.completed, result.stopped
-        best = min(best, ((t2 - t1) - (t1 - t0)) / (steps - 1))
+        setup, run = min(setup, t1 - t0), min(run, t2 - t1)
         row = result.frame.iloc[-1].to_numpy(dtype=float)
-    return best * 1e6, row
+    return (run - setup) / (steps - 1) * 1e6, row
 
 
 def main() -> None:
@@ -71,15 +72,15 @@ def main() -> None:
     parser.add_argument("--reps", type=int, default=3)
     parser.add_argument("--smoke", action="store_true", help="tiny sizes (a few seconds)")
     args = parser.parse_args()
-    steps, reps = (500, 1) if args.smoke else (args.steps, args.reps)
+    steps, reps = (2000, 3) if args.smoke else (args.steps, args.reps)
     with tempfile.TemporaryDirectory() as tmp:
         fmu = build("ddr", Path(tmp))
         isolated, row_p = per_step(fmu, "process", steps, reps)
         inside, row_n = per_step(fmu, "none", steps, reps)
-        loop, _ = per_step(fmu, "none", steps, reps, compiled=True)
+        loop, _ = per_step(fmu, "none", 20 * steps, reps, compiled=True)  # ~10 us/step: longer runs to time it
     assert np.array_equal(row_p, row_n), (row_p, row_n)  # the same numbers either way
     print(f"DDR FMU (FMI 2 CS) alone, {steps} steps of {STEP:g} s, best of {reps}; final rows identical")
-    print(f"  in-process compiled C loop (not available to an isolated FMU): {loop:.2f} us/step")
+    print(f"  in-process compiled C loop (not available to an isolated FMU; {20 * steps} steps): {loop:.2f} us/step")
     print(f"per-step time, isolation process vs in process (Python block loop): ours {isolated:.1f} us vs "
           f"in-process {inside:.1f} us = {isolated / inside:.2f}x")
 
