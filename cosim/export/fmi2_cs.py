@@ -102,16 +102,20 @@ def common_substitutions(model: Model, ident: str, funs: tuple[ca.Function, ...]
     """The template values the FMI 2 and FMI 3 wrappers share (sizes, sample table, CasADi names)."""
     f, h, fwd = funs
     table = samples.table if samples is not None else np.zeros((1, 0))
-    rk4 = resources.files("cosim.export").joinpath("templates/rk4_step.c").read_text()
+    templates = resources.files("cosim.export").joinpath("templates")
+    sizes = dict(NX=len(model.states), NU=len(model.inputs), NP=len(model.params), NY=len(model.outputs),
+                 NW=table.shape[1], N_ROWS=table.shape[0], SAMPLE_PERIOD=real(samples.period if samples else 1.0),
+                 SAMPLE_T0=real(samples.start_time if samples else 0.0),
+                 SZ_ARG=max(g.sz_arg() for g in funs), SZ_RES=max(g.sz_res() for g in funs),
+                 SZ_IW=max(g.sz_iw() for g in funs), SZ_W=max(g.sz_w() for g in funs))
     return dict(
-        RK4_STEP=string.Template(rk4).substitute(F_NAME=f.name(), H_NAME=h.name()),
+        sizes,
+        SIZES=string.Template(templates.joinpath("sizes.h").read_text()).substitute(sizes),
+        RK4_STEP=string.Template(templates.joinpath("rk4_step.c").read_text()).substitute(F_NAME=f.name(),
+                                                                                         H_NAME=h.name()),
         MODEL_NAME=model.name, MODEL_IDENTIFIER=ident, MODEL_SOURCE=f"{ident}_model.c",
         MODEL_HEADER=f"{ident}_model.h", WRAPPER_SOURCE=f"{ident}.c", STEP_NAME=STEP_NAME,
-        NX=len(model.states), NU=len(model.inputs), NP=len(model.params), NY=len(model.outputs),
-        NW=table.shape[1], N_ROWS=table.shape[0], SAMPLES=", ".join(map(real, table.ravel())) or "0.0",
-        SAMPLE_PERIOD=real(samples.period if samples else 1.0), SAMPLE_T0=real(samples.start_time if samples else 0.0),
-        SZ_ARG=max(g.sz_arg() for g in funs), SZ_RES=max(g.sz_res() for g in funs),
-        SZ_IW=max(g.sz_iw() for g in funs), SZ_W=max(g.sz_w() for g in funs),
+        SAMPLES=", ".join(map(real, table.ravel())) or "0.0",
         F_NAME=f.name(), H_NAME=h.name(), FWD_NAME=fwd.name())
 
 

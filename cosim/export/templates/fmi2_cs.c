@@ -27,22 +27,9 @@
 #include "${MODEL_HEADER}"
 
 #define GUID "${GUID}"
-#define NX ${NX}
-#define NU ${NU}
-#define NP ${NP}
-#define NY ${NY}
-#define NW ${NW}            /* noise channels: the last NW of the NU inputs, driven from SAMPLES */
-#define NU_FREE (NU - NW)   /* inputs an importer sets */
-#define N_ROWS ${N_ROWS}
-#define SAMPLE_PERIOD ${SAMPLE_PERIOD}
-#define SAMPLE_T0 ${SAMPLE_T0}
+${SIZES}
 #define NV ${NV}
 #define VR_STEP ${VR_STEP}
-#define SZ_ARG ${SZ_ARG}
-#define SZ_RES ${SZ_RES}
-#define SZ_IW ${SZ_IW}
-#define SZ_W ${SZ_W}
-#define DIM(n) ((n) > 0 ? (n) : 1)
 #define STATE_MAGIC 0x31534d43u /* "CMS1" */
 #define MAX_SUBSTEPS 1000000.0  /* more RK4 sub-steps per doStep are refused, not run */
 
