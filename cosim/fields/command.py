@@ -22,13 +22,9 @@ def run(args: argparse.Namespace) -> int:
 
     from .block import load_field
     from .errors import FieldError
-    from .kernels import ensure_compiled
-
     from cosim.examples import find
-    from cosim.progress import notice
 
-    ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)"
-    args.field = find(args.field)
+    args.field = find(args.field)  # grid fields compile the solver kernels in solve(), announced there
     if args.out is None:
         args.out = pathlib.Path("out") / args.field.stem
     try:
