@@ -22,7 +22,7 @@ fmus: $(STAMP)
 
 # write the lock from the current environment, after a deliberate upgrade
 lock: $(STAMP)
-	@{ sed -n '1,3p' .ci/constraints.txt; $(BIN)/pip freeze --exclude-editable; } > .ci/constraints.txt.new
+	@{ sed -n '1,3p' .ci/constraints.txt; $(BIN)/pip freeze --all --exclude-editable | grep -v "^pip=="; } > .ci/constraints.txt.new
 	mv .ci/constraints.txt.new .ci/constraints.txt
 
 demo: $(STAMP)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -15,16 +16,31 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+def _source_copy(dest: pathlib.Path) -> pathlib.Path:
+    """The checkout's tracked files copied to ``dest``: setuptools builds in the source tree (``build/``,
+    ``*.egg-info``), so two xdist workers building from the checkout itself race each other."""
+    listed = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout
+    for name in filter(None, listed.decode().split("\0")):
+        if (ROOT / name).is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, dest / name)
+    return dest
+
+
+def _check(args: list[str]) -> None:
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, f"{' '.join(args)} exited {done.returncode}:\n{done.stdout}\n{done.stderr}"
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
-    """The wheel built from this checkout and unpacked (``pip install --target``) into a folder."""
+    """The wheel built from a copy of this checkout and unpacked (``pip install --target``) into a folder."""
     tmp = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp), str(ROOT)],
-                   check=True, capture_output=True, timeout=600)
+    source = _source_copy(tmp / "src")
+    _check([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp), str(source)])
     wheel = next(tmp.glob("hpf_cosim-*.whl"))
     target = tmp / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)],
-                   check=True, capture_output=True, timeout=600)
+    _check([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)])
     return wheel, target
 
 
