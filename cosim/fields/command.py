@@ -35,7 +35,11 @@ def run(args: argparse.Namespace) -> int:
     except (FieldError, OutputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(f"wrote {', '.join(sorted(written))} to {args.out}")
+    if written:
+        print(f"wrote {', '.join(sorted(written))} to {args.out}")
+    else:
+        print(f"wrote no files to {args.out}: an analytic field without a start has no V.npy or path.csv, "
+              "and --no-plot skips field.png")
     return 0
 
 

@@ -94,6 +94,14 @@ def test_field_solve_shows_progress(tmp_path, capsys, no_delay):
     assert capsys.readouterr().err == ""
 
 
+def test_an_analytic_field_without_plot_says_it_wrote_no_files(tmp_path, capsys):
+    studies = pathlib.Path(__file__).resolve().parents[3] / "studies" / "fields"
+    assert main(["field", str(studies / "centerline_7_2.yaml"), "--out", str(tmp_path / "o"), "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert "nothing to solve" in out and f"wrote no files to {tmp_path / 'o'}:" in out and "wrote  to" not in out
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [".hpf-cosim-output"]
+
+
 def test_a_warning_is_shown_once_in_words(capsys):
     """(The flat-multigrid FieldWarning this used to exercise no longer exists: fields resolve everywhere.)"""
     import warnings
