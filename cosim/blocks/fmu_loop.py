@@ -91,6 +91,7 @@ typedef int (*bool_status_t)(void *, int, int *);
 typedef int (*real_status_t)(void *, int, double *);
 
 #define FAIL(f_, fn_, s_, ret_) { *fail_fmu = f_; *fail_fn = fn_; *fail_status = s_; STEP_release(mem); return ret_; }
+#define SET_FAIL(f_, s_, ret_) { *fail_time = t; FAIL(f_, 1, s_, ret_) }
 #define ME_FAIL(f_, ret_) { *fail_time = me[f_]->t_inst; FAIL(f_, 10 + me[f_]->fail_fn, me[f_]->fail_status, ret_) }
 
 /* Jacobi loop over n steps; returns the number of rows written (n + 1 when done). Per FMU f:
@@ -152,8 +153,13 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         const double *iv = in_val, *dv = din_val;
         double *dlast = din_last, *ypre = row;
         y = row + npre;
-        for (int f = 0; f < nf; f++) {
-            if (n_in[f] && (s = SET(f, ivr, n_in[f], iv)) > 1) FAIL(f, 1, s, k);
+        int late_fmu = -1, late_status = 0;  /* a failed set of an FMU without feedthrough outputs: its row is */
+        for (int f = 0; f < nf; f++) {       /* complete without it (as in Python, where it fails in the step) */
+            int feeds = n_post[3 * f] + n_post[3 * f + 1] + n_post[3 * f + 2];
+            if (n_in[f] && (s = SET(f, ivr, n_in[f], iv)) > 1) {
+                if (feeds) SET_FAIL(f, s, k);
+                if (late_fmu < 0) { late_fmu = f; late_status = s; }
+            }
             int changed = 0;
             for (int j = 0; j < n_din[f]; j++) changed |= dv[j] != dlast[j];
             if (changed) {
@@ -171,6 +177,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         }
         for (int j = 0; j < nrow; j++)
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
+        if (late_fmu >= 0) SET_FAIL(late_fmu, late_status, k + 1);
         if (k == n || *term_fmu >= 0) { STEP_release(mem); return k + 1; }
         for (int f = 0; f < nf; f++) {
             while (sched_cur[f] < sched_end[f] && sched_t[sched_cur[f]] <= t + 1e-9 * h) {
@@ -180,7 +187,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
                 if (me[f]) {
                     if (me_input_event(me[f], EV_PARAMETER, svr, sched_n[e], sv)) ME_FAIL(f, k + 1);
                 } else if ((s = SET(f, svr, sched_n[e], sv)) > 1)
-                    FAIL(f, 1, s, k + 1);
+                    SET_FAIL(f, s, k + 1);
             }
             if (me[f]) {
                 if (!me[f]->terminated && me_advance(me[f], t, h)) ME_FAIL(f, k + 1);
@@ -405,7 +412,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
                                inst.last_error)
                 failure = f"{err} (the run stopped; rows before t={fail_time.value:.10g} are kept)"
             else:
-                t_fail = settings.start_time + (done - (1 if code == 2 else 0)) * settings.step
+                t_fail = fail_time.value if code == 1 else settings.start_time + (done - (1 if code == 2 else 0)) * settings.step
                 err = FMUError(inst.block, _FUNCTIONS[inst.version][code], fail[2].value, t_fail, inst.last_error)
                 failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
         events = {b.name: list(r.me.events) for b, r in zip(fmus, runs) if r.me is not None}

@@ -8,6 +8,15 @@ SIGBUS, ``exit``) or does not answer in time (it is then killed) raises :class:`
 an :class:`FMUError` naming the block, the FMI function and the simulation time: the master
 stops the run there and keeps every row computed before, and its own process goes on.
 
+Round trips are what isolation costs (one is some tens of microseconds), so once the instance is
+initialized a ``set`` is not sent by itself: it travels with the next call that needs an answer,
+and the child runs the calls in their order (it acknowledges each, so a crash is still named by
+the function it happened in; an error status of a set is raised at that next call, naming the
+set). After a ``doStep`` the child also runs the ``get`` calls that followed the previous
+``doStep`` and sends their values along; a ``get`` with the same arguments and no other call in
+between is then answered from them. One step of a co-simulation FMU (set inputs, doStep, get
+outputs) is one round trip.
+
 Isolation protects the master from an FMU's crashes and hangs; it is no sandbox: the child
 runs as the same user, with the same rights to files and network.
 """
@@ -89,6 +98,10 @@ class ProcessInstance:
         self.alive, self.initialized, self.no_set_prior = False, False, True
         self.call_timeout = float(call_timeout)
         self._log = log
+        self._pending: list[tuple[str, float, tuple, str]] = []  # deferred sets: (method, time, args, function)
+        self._after_step: list[tuple[str, tuple[int, ...], int]] = []  # the gets seen after the last doStep
+        self._learning = False  # recording gets into _after_step
+        self._prefetched: dict[tuple[str, tuple[int, ...], int], Any] = {}  # their values after this doStep
         ours, theirs = socket.socketpair()
         root = str(Path(__file__).resolve().parents[2])  # the folder holding the cosim package
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
@@ -105,21 +118,34 @@ class ProcessInstance:
                    function=f"fmi{self.version}Instantiate", timeout=START_TIMEOUT + self.call_timeout)
 
     # -- the call ----------------------------------------------------------------------
-    def _call(self, method: str, *args: Any, function: str, timeout: float | None = None) -> Any:
+    def _call(self, method: str, *args: Any, function: str, timeout: float | None = None,
+              prefetch: list[tuple[str, tuple[int, ...], int]] | None = None) -> Any:
+        """Send the deferred sets and this call in one message; return this call's result."""
         if not self.alive:
             raise FMUCrashError(self.block, function, self.time, "called after the FMU process ended")
+        if method != "get":  # any other call may change what a get returns
+            self._prefetched, self._learning = {}, False
         at = self.time
+        batch, self._pending = self._pending + [(method, at, args, function)], []
         limit = self.call_timeout if timeout is None else timeout
+        done = 0  # calls of the batch the child acknowledged (a crash is named by the next one)
         try:
-            self._conn.send((method, at, args))
+            if len(batch) == 1 and not prefetch:
+                self._conn.send((method, at, args))
+            else:
+                self._conn.send(("batch", at, ([item[:3] for item in batch], prefetch or [])))
             deadline = clock.monotonic() + limit
             while True:
                 left = deadline - clock.monotonic()
                 if left <= 0 or not self._conn.poll(left):
                     self._end(kill=True)
-                    raise FMUCrashError(self.block, function, at, f"did not return within {limit:g} s "
+                    _, when, _, name = batch[min(done, len(batch) - 1)]
+                    raise FMUCrashError(self.block, name, when, f"did not return within {limit:g} s "
                                         "(call_timeout); the FMU process was killed")
                 reply = self._conn.recv()
+                if reply[0] == "ack":
+                    done += 1
+                    continue
                 if reply[0] != "log":
                     break
                 if reply[3] > 1:
@@ -127,9 +153,12 @@ class ProcessInstance:
                 self._log(*reply[1:])
         except (EOFError, OSError):
             self._end(kill=False)
-            raise FMUCrashError(self.block, function, at, _died(self._proc.returncode)) from None
+            _, when, _, name = batch[min(done, len(batch) - 1)]
+            raise FMUCrashError(self.block, name, when, _died(self._proc.returncode)) from None
         if reply[0] == "ok":
             self.time = reply[2]
+            if prefetch and len(reply) > 3:
+                self._prefetched = {key: got for key, got in zip(prefetch, reply[3]) if got is not None}
             return reply[1]
         if reply[0] == "fmu_error":
             self.time = reply[1][3]
@@ -154,6 +183,7 @@ class ProcessInstance:
 
     def free(self) -> None:
         """Terminate and free the instance in the child, which then exits; idempotent."""
+        self._pending = []  # sets just before freeing change nothing
         if self.alive:
             try:
                 self._call("free", function=f"fmi{self.version}FreeInstance", timeout=_FREE_TIMEOUT)
@@ -185,7 +215,12 @@ class ProcessInstance:
         return {"Real": "Float64", "Integer": "Int32"}.get(type_, type_) if self.version == 3 else type_
 
     def get(self, type_: str, vr: Any, values: Any) -> None:
-        got = self._call("get", type_, list(vr), len(values), function=self._fn(f"Get{self._type(type_)}"))
+        key = (type_, tuple(vr), len(values))
+        if self._learning:
+            self._after_step.append(key)
+        got = self._prefetched.pop(key, None)
+        if got is None:
+            got = self._call("get", type_, list(vr), len(values), function=self._fn(f"Get{self._type(type_)}"))
         if isinstance(values, BinaryValues):
             values.data = got
         else:
@@ -193,11 +228,22 @@ class ProcessInstance:
 
     def set(self, type_: str, vr: Any, values: Any) -> None:
         data = values.data if isinstance(values, BinaryValues) else values[:]
-        self._call("set", type_, list(vr), data, function=self._fn(f"Set{self._type(type_)}"))
+        args, function = (type_, list(vr), data), self._fn(f"Set{self._type(type_)}")
+        self._learning, self._prefetched = False, {}
+        if not self.initialized:
+            self._call("set", *args, function=function)  # start values and initialization: errors at once
+        elif self.alive:
+            self._pending.append(("set", self.time, args, function))
+        else:
+            raise FMUCrashError(self.block, function, self.time, "called after the FMU process ended")
 
     def do_step(self, t: float, h: float) -> bool:
         self.time = t
-        return self._call("do_step", t, h, function=self._fn("DoStep"))
+        prefetch, self._after_step = self._after_step, []
+        self._learning = False
+        ended = self._call("do_step", t, h, function=self._fn("DoStep"), prefetch=prefetch)
+        self._learning = True
+        return ended
 
     def set_time(self, t: float) -> None:
         self.time = t
@@ -342,13 +388,37 @@ def serve(conn: Connection) -> None:
             inst.free()
             conn.send(("ok", None, inst.time))
             return
-        inst.time = at
+        if method != "batch":
+            inst.time = at
+            try:
+                result = handlers[method](*args)
+            except Exception as exc:  # noqa: BLE001 - every error goes back to the master
+                reply_error(exc)
+                continue
+            conn.send(("ok", result, inst.time))
+            continue
+        calls, prefetch = args
         try:
-            result = handlers[method](*args)
+            for k, (name, when, call_args) in enumerate(calls):
+                inst.time = when
+                result = handlers[name](*call_args)
+                if k < len(calls) - 1:
+                    conn.send(("ack",))
         except Exception as exc:  # noqa: BLE001 - every error goes back to the master
             reply_error(exc)
             continue
-        conn.send(("ok", result, inst.time))
+        conn.send(("ok", result, inst.time, _prefetch(handlers["get"], prefetch) if prefetch and not result else None))
+
+
+def _prefetch(get: Callable[..., list[Any]], keys: list[tuple[str, tuple[int, ...], int]]) -> list[Any]:
+    """The values of ``get`` for each key, None where the FMU refused (the master then asks itself)."""
+    out: list[Any] = []
+    for type_, vrs, n in keys:
+        try:
+            out.append(get(type_, list(vrs), n))
+        except Exception:  # noqa: BLE001 - the master's own get reports it
+            out.append(None)
+    return out
 
 
 def main(argv: list[str]) -> None:

@@ -21,7 +21,8 @@
  * references of discrete inputs, which are refused in continuous-time mode).
  * Hooks for misbehaving FMUs (hazard.c), each the name of a function the model defines:
  * CHECK_TOKEN(m, guid) (nonzero: fmi2Instantiate returns NULL), ENTER_INIT_HOOK(m) and
- * STEP_HOOK(m, t, h) (a status other than fmi2OK is returned as is).
+ * STEP_HOOK(m, t, h) and SET_HOOK(m) (after fmi2SetReal has set its values) (a status other than
+ * fmi2OK is returned as is).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -83,6 +84,9 @@ static int ENTER_INIT_HOOK(Model *m);
 #endif
 #ifdef STEP_HOOK
 static int STEP_HOOK(Model *m, double t, double h);
+#endif
+#ifdef SET_HOOK
+static int SET_HOOK(Model *m);
 #endif
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -190,6 +194,9 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     Model *m = c;
     for (size_t k = 0; k < n; k++) { CHECK_VR(vr[k], N_REAL, "Real"); CHECK_DISCRETE('r', vr[k], "fmi2SetReal"); m->r[vr[k]] = v[k]; }
     model_derivatives(m);
+#ifdef SET_HOOK
+    { fmi2Status hook = SET_HOOK(m); if (hook != fmi2OK) return hook; }
+#endif
     return fmi2OK;
 }
 

@@ -5,7 +5,8 @@
  * importer can bind the full API. STOP_TIME(m) and DISCRETE_INPUT(type, vr) as in fmi2_template.h:
  * doStep stops at STOP_TIME with terminateSimulation, earlyReturn and lastSuccessfulTime set; with
  * EARLY_TIME(m), a doStep over that time returns early there (earlyReturn, no termination).
- * Hooks as in fmi2_template.h: CHECK_TOKEN(m, token), ENTER_INIT_HOOK(m), STEP_HOOK(m, t, h). */
+ * Hooks as in fmi2_template.h: CHECK_TOKEN(m, token), ENTER_INIT_HOOK(m), STEP_HOOK(m, t, h),
+ * SET_HOOK(m) (after fmi3SetFloat64). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -68,6 +69,9 @@ static int ENTER_INIT_HOOK(Model *m);
 #endif
 #ifdef STEP_HOOK
 static int STEP_HOOK(Model *m, double t, double h);
+#endif
+#ifdef SET_HOOK
+static int SET_HOOK(Model *m);
 #endif
 
 const char *fmi3GetVersion(void) { return "3.0"; }
@@ -195,6 +199,9 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     Model *m = c;
     for (size_t k = 0; k < n; k++) { RANGE(vr[k], 0, N_REAL, "Float64"); CHECK_DISCRETE('r', vr[k], "fmi3SetFloat64"); m->r[vr[k]] = v[k]; }
     model_derivatives(m);
+#ifdef SET_HOOK
+    { fmi3Status hook = SET_HOOK(m); if (hook != fmi3OK) return hook; }
+#endif
     return fmi3OK;
 }
 

@@ -2,7 +2,8 @@
  * der(x) = k*x + u as dahlquist.c, and Integer parameter mode with Real parameter at:
  *   0 healthy; in the first doStep from t >= at: 1 segfault (NULL write), 2 abort(), 3 an endless
  *   loop, 4 SIGBUS (reads a mapped file truncated underneath, as a truncated shared library does),
- *   5 returns Error, 8 exit(3); 6 fmi*EnterInitializationMode and 7 fmi*ExitInitializationMode
+ *   5 returns Error, 8 exit(3); in fmi*SetReal / fmi*SetFloat64 at time >= at: 9 segfault, 10 returns
+ *   Error; 6 fmi*EnterInitializationMode and 7 fmi*ExitInitializationMode
  *   return Error. fmi*Instantiate returns NULL when the GUID / instantiation token it is given is
  *   not HAZARD_TOKEN (logging both). */
 #include <signal.h>
@@ -21,6 +22,7 @@ static const unsigned DER_VR[] = {1};
 #define CHECK_TOKEN check_token
 #define ENTER_INIT_HOOK enter_init
 #define STEP_HOOK step_hook
+#define SET_HOOK set_hook
 #include "template.h"
 
 enum { X, DER_X, K, U, AT };
@@ -57,6 +59,15 @@ static int step_hook(Model *m, double t, double h) {
     case 4: bus_error(); break;
     case 5: return fail(m, "doStep");
     case 8: exit(3);
+    }
+    return LOG_OK;
+}
+
+static int set_hook(Model *m) {
+    if (m->time < m->r[AT] - 1e-12) return LOG_OK;
+    switch (m->i[0]) {
+    case 9: { volatile int *nowhere = NULL; *nowhere = 1; break; }
+    case 10: return fail(m, "SetReal");
     }
     return LOG_OK;
 }

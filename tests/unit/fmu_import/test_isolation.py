@@ -14,6 +14,7 @@ from cosim.blocks.base import RunInfo
 from cosim.blocks.fmu_block import FMUBlock, default_isolation, load_fmu
 from cosim.blocks.fmu_loop import fmu_loop_unsupported
 from cosim.blocks.fmu_process import FMUCrashError
+from cosim.blocks.signals import Constant
 from cosim.cli import main
 from cosim.simulate import Settings, simulate
 from cosim.system import System
@@ -169,3 +170,44 @@ def test_isolation_keys_are_checked_in_a_study(fmus, tmp_path, capsys):
     assert main(["run", str(study), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"error: {study}:6: blocks.plant.isolation: "), err
+
+
+def driven(fmus, fmu: str, mode: int, **options) -> System:
+    """The hazard plant with its input u driven (u = 0.5), so every step sets it before doStep."""
+    block = FMUBlock("plant", fmus[fmu], params={"mode": mode, "at": 0.5, "k": -2.0}, **options)
+    return System("s", [block, Constant("drive", {"u": 0.5})], [("drive.u", "plant.u")])
+
+
+@pytest.mark.parametrize("fmu", ["hazard", "hazard3"])
+def test_a_crash_in_a_set_sent_with_do_step_is_named_by_the_set(fmus, fmu):
+    """Isolated, the input's set travels in one message with doStep; the child acknowledges each call,
+    so a segfault inside the set is still reported as the set's, at its time."""
+    result = simulate(driven(fmus, fmu, 9, isolation="process"), SETTINGS)
+    fmi, setter = ("fmi3", "SetFloat64") if fmu.endswith("3") else ("fmi2", "SetReal")
+    assert result.stopped == (f"FMU block 'plant': {fmi}{setter} at t=0.5 {CRASHES[1]} "
+                              "(the run stopped; rows before t=0.5 are kept)")
+    np.testing.assert_allclose(result.frame["time"].to_numpy(), np.arange(6) * 0.1, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("fmu", ["hazard", "hazard3"])
+def test_an_error_status_of_a_deferred_set_stops_the_run_as_in_process(fmus, fmu):
+    isolated = simulate(driven(fmus, fmu, 10, isolation="process"), SETTINGS)
+    inside = simulate(driven(fmus, fmu, 10, isolation="none"), SETTINGS)
+    fmi, setter = ("fmi3", "SetFloat64") if fmu.endswith("3") else ("fmi2", "SetReal")
+    assert isolated.stopped == inside.stopped and f"{fmi}{setter}" in isolated.stopped and "t=0.5" in isolated.stopped
+    np.testing.assert_array_equal(isolated.frame.to_numpy(), inside.frame.to_numpy())
+
+
+def test_one_round_trip_per_step_and_the_same_rows(fmus, monkeypatch):
+    """A driven co-simulation step (set u, doStep, get outputs) is one message to the child; the rows
+    equal the in-process run's to the last bit."""
+    from multiprocessing.connection import Connection
+
+    sent = []
+    original = Connection.send
+    monkeypatch.setattr(Connection, "send", lambda self, obj: (sent.append(obj[0]), original(self, obj))[1])
+    isolated = simulate(driven(fmus, "hazard", 0, isolation="process"), Settings(stop_time=2.0, step=0.1))
+    inside = simulate(driven(fmus, "hazard", 0, isolation="none"), Settings(stop_time=2.0, step=0.1))
+    np.testing.assert_array_equal(isolated.frame.to_numpy(), inside.frame.to_numpy())
+    steps = sent.count("batch") + sent.count("do_step")
+    assert steps == 20 and len(sent) <= steps + 12, sent  # 20 steps; the rest is set-up, the first gets, free
