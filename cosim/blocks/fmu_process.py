@@ -9,7 +9,7 @@ an :class:`FMUError` naming the block, the FMI function and the simulation time:
 stops the run there and keeps every row computed before, and its own process goes on.
 
 Round trips are what isolation costs (one is some tens of microseconds), so once the instance is
-initialized a ``set`` is not sent by itself: it travels with the next call that needs an answer,
+initialized a ``set`` (of values, of the time, of the continuous states) is not sent by itself: it travels with the next call that needs an answer,
 and the child runs the calls in their order (it acknowledges each, so a crash is still named by
 the function it happened in; an error status of a set is raised at that next call, naming the
 set). After a ``doStep`` the child also runs the ``get`` calls that followed the previous
@@ -228,12 +228,16 @@ class ProcessInstance:
 
     def set(self, type_: str, vr: Any, values: Any) -> None:
         data = values.data if isinstance(values, BinaryValues) else values[:]
-        args, function = (type_, list(vr), data), self._fn(f"Set{self._type(type_)}")
+        self._defer("set", (type_, list(vr), data), self._fn(f"Set{self._type(type_)}"))
+
+    def _defer(self, method: str, args: tuple, function: str) -> None:
+        """A call answered by a status only: sent with the next call that needs an answer once the
+        instance is initialized (before that, at once: start values and initialization fail there)."""
         self._learning, self._prefetched = False, {}
         if not self.initialized:
-            self._call("set", *args, function=function)  # start values and initialization: errors at once
+            self._call(method, *args, function=function)
         elif self.alive:
-            self._pending.append(("set", self.time, args, function))
+            self._pending.append((method, self.time, args, function))
         else:
             raise FMUCrashError(self.block, function, self.time, "called after the FMU process ended")
 
@@ -247,11 +251,11 @@ class ProcessInstance:
 
     def set_time(self, t: float) -> None:
         self.time = t
-        self._call("set_time", t, function=self._fn("SetTime"))
+        self._defer("set_time", (t,), self._fn("SetTime"))
 
     def set_x(self, x_ptr: Any, nx: int) -> None:
-        self._call("set_x", np.ctypeslib.as_array(x_ptr, (nx,)).tolist() if nx else [],
-                   function=self._fn("SetContinuousStates"))
+        self._defer("set_x", (np.ctypeslib.as_array(x_ptr, (nx,)).tolist() if nx else [],),
+                    self._fn("SetContinuousStates"))
 
     def _into(self, ptr: Any, values: list[float]) -> None:
         if values:
