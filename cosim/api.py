@@ -22,9 +22,10 @@ class Study:
     """A validated study file; its variants are built on first use (``prepare``)."""
 
     def __init__(self, path: str | Path) -> None:
+        from cosim.examples import find
         from cosim.study.schema import load_study as _load
 
-        self.loaded = _load(path)
+        self.loaded = _load(find(path))  # a path that does not exist may name a shipped study
         self._prepared: tuple[dict[str, Any], dict[str, Any]] | None = None
 
     @property
@@ -92,7 +93,9 @@ class Study:
 
 
 def load_study(path: str | Path) -> Study:
-    """Load and validate a study file (raises :class:`cosim.study.loader.StudyError` with every mistake)."""
+    """Load and validate a study file (raises :class:`cosim.study.loader.StudyError` with every mistake).
+    A relative path that does not exist may name a shipped study, as for ``cosim run``:
+    ``studies/paper/7_2_guidance_tracking.yaml``, ``paper/7_2_guidance_tracking`` or ``7_2_guidance_tracking``."""
     return Study(path)
 
 

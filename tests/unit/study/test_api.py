@@ -64,3 +64,14 @@ def test_result_repr_is_short():
     frame = pd.DataFrame({"time": np.arange(1000) * 0.1, **{f"b.v{i}": np.zeros(1000) for i in range(30)}})
     assert repr(Result(frame, stopped="b.v1 left its bounds at t = 3")) == (
         "Result(1000 rows, t = 0 .. 99.9 s, 30 columns, 0 messages, stopped: b.v1 left its bounds at t = 3)")
+
+
+def test_load_study_finds_a_shipped_study_from_any_folder(tmp_path, monkeypatch):
+    """As ``cosim run`` does: a relative path that does not exist names a shipped study."""
+    monkeypatch.chdir(tmp_path)
+    for name in ("studies/paper/7_2_guidance_tracking.yaml", "paper/7_2_guidance_tracking", "7_2_guidance_tracking"):
+        study = cosim.load_study(name)
+        assert study.name == cosim.load_study(cosim.examples.root() / "paper" / "7_2_guidance_tracking.yaml").name
+        assert study.loaded.source.endswith("paper/7_2_guidance_tracking.yaml")
+    with pytest.raises(StudyError, match="nosuch.yaml: cannot read the study file"):
+        cosim.load_study("nosuch.yaml")
