@@ -1,11 +1,14 @@
 """Per-step cost of FMU process isolation (``isolation: process``) against the same FMU in process.
 
 The FMU is the kinematic DDR (tests/fmus_src/ddr.c, FMI 2.0 CS, built here with gcc), alone with
-constant wheel speeds, stepped by the master's Python block loop (the loop an isolated FMU runs in:
-the compiled C loop needs the FMU in process) both ways; per step that is one fmi2SetReal, one
-fmi2DoStep and one fmi2GetReal, each a round trip to the child process when isolated. The
-figure is microseconds per step, isolated against in-process (the ratio is the slowdown), best
-of a few repetitions; the in-process compiled loop is printed beside it for scale.
+constant wheel speeds; per step one fmi2SetReal, one fmi2DoStep and one fmi2GetReal. Two loops:
+- the compiled C loop (the default): isolated, it runs in a forked child that the master watches
+  (cosim.blocks.fmu_loop_process), against the same loop in process;
+- the Python block loop (``compiled=False``, or what an isolated model-exchange FMU runs in):
+  isolated, one socket round trip per step to the FMU's process (cosim.blocks.fmu_process),
+  against the FMU in process.
+Each figure is microseconds per step, isolated against in-process (the ratio is the slowdown),
+best of a few repetitions, each set-up (the child's start included) timed and taken out.
 
     python benchmarks/isolation.py [--steps 20000] [--smoke]
 """
@@ -77,11 +80,17 @@ def main() -> None:
         fmu = build("ddr", Path(tmp))
         isolated, row_p = per_step(fmu, "process", steps, reps)
         inside, row_n = per_step(fmu, "none", steps, reps)
-        loop, _ = per_step(fmu, "none", 20 * steps, reps, compiled=True)  # ~10 us/step: longer runs to time it
+        loop, row_c = per_step(fmu, "none", 20 * steps, reps, compiled=True)  # ~0.2 us/step: longer runs
+        watched, row_w = per_step(fmu, "process", 20 * steps, reps, compiled=True)
     assert np.array_equal(row_p, row_n), (row_p, row_n)  # the same numbers either way
-    print(f"DDR FMU (FMI 2 CS) alone, {steps} steps of {STEP:g} s, best of {reps}; final rows identical")
-    print(f"  in-process compiled C loop (not available to an isolated FMU; {20 * steps} steps): {loop:.2f} us/step")
-    print(f"per-step time, isolation process vs in process (Python block loop): ours {isolated:.1f} us vs "
+    assert np.array_equal(row_c, row_w), (row_c, row_w)
+    print(f"DDR FMU (FMI 2 CS) alone, best of {reps}; final rows identical isolated and in process")
+    print(f"  compiled C loop, {20 * steps} steps: isolated (forked, watched child) {watched:.3f} us/step, "
+          f"in process {loop:.3f} us/step")
+    print(f"  Python block loop, {steps} steps: isolated (socket) {isolated:.1f} us/step, in process {inside:.1f} us/step")
+    print(f"per-step time, isolated vs in process (compiled loop): ours {watched:.3f} us vs in-process {loop:.3f} us "
+          f"= {watched / loop:.2f}x")
+    print(f"per-step time, isolated vs in process (Python block loop): ours {isolated:.1f} us vs "
           f"in-process {inside:.1f} us = {isolated / inside:.2f}x")
 
 

@@ -175,7 +175,10 @@ def run_blocks(system: System, settings: "Settings") -> Result:
     if settings.compiled and settings.algorithm == "jacobi":
         if fmu_loop_unsupported(system) is None:  # native blocks + FMUs: the loop in C
             try:
-                return run_fmu_loop(system, settings)
+                result = run_fmu_loop(system, settings)
+                if result is not None:
+                    return result  # else: the isolated FMUs failed to start in the loop's process; the
+                    # Python loop runs them each in its own and reports that failure as it does
             except LoopCompileError as err:  # no C compiler (or cache): the same algorithm in Python
                 notes.append(LogMessage(settings.start_time, system.name, "warning",
                                         f"{err}; running the Python Jacobi loop instead"))

@@ -65,10 +65,16 @@ static int get_typed(int version, void *fn, void *c, int type, const unsigned *v
     return s;
 }
 
+/* the monitor a supervising process reads when this one dies (cosim.blocks.fmu_loop_process): mon[0]
+ * rows complete, mon[1] the FMU and mon[2] the function (the fail codes below) of the call under way,
+ * mon[3] calls begun, mon[4] the row (time index) of that call */
+#define MARK(f_, fn_) (mon[1] = (f_), mon[2] = (fn_), mon[3]++)
+
 /* every output group of FMU f (counts n[3f + type], value references from *vr) into *y */
 #define GET_ALL(f, n_, vr, y, fail_ret) \
     for (int ty = 0; ty < 3; ty++) { \
         int cnt = n_[3 * (f) + ty]; \
+        if (cnt) MARK(f, ty == 0 ? 0 : 2 + ty); \
         if (cnt && (s = get_typed(version[f], get[3 * (f) + ty], comp[f], ty, vr, cnt, y)) > 1) \
             FAIL(f, ty == 0 ? 0 : 2 + ty, s, fail_ret); \
         vr += cnt; y += cnt; \
@@ -91,6 +97,7 @@ typedef int (*bool_status_t)(void *, int, int *);
 typedef int (*real_status_t)(void *, int, double *);
 
 #define FAIL(f_, fn_, s_, ret_) { *fail_fmu = f_; *fail_fn = fn_; *fail_status = s_; STEP_release(mem); return ret_; }
+#define FEEDS(f_) (n_post[3 * (f_)] + n_post[3 * (f_) + 1] + n_post[3 * (f_) + 2])
 #define SET_FAIL(f_, s_, ret_) { *fail_time = t; FAIL(f_, 1, s_, ret_) }
 #define ME_FAIL(f_, ret_) { *fail_time = me[f_]->t_inst; FAIL(f_, 10 + me[f_]->fail_fn, me[f_]->fail_status, ret_) }
 
@@ -122,7 +129,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
              const int *u_src, int nc, double *carry, const double *p, double *rows, int *fail_fmu,
              int *fail_fn, int *fail_status, double *fail_time, int *sched_cur, const int *sched_end,
              const double *sched_t, const int *sched_n, const int *sched_off, const unsigned *sched_vr,
-             const double *sched_v) {
+             const double *sched_v, volatile int *mon) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
@@ -142,6 +149,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         double *row = rows + (size_t)k * nrow, *y = row;
         const unsigned *vr = pre_vr;
         t = t0 + k * h;
+        mon[4] = k;
         for (int f = 0; f < nf; f++) GET_ALL(f, n_pre, vr, y, k)
         for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
         arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
@@ -153,12 +161,10 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         const double *iv = in_val, *dv = din_val;
         double *dlast = din_last, *ypre = row;
         y = row + npre;
-        int late_fmu = -1, late_status = 0;  /* a failed set of an FMU without feedthrough outputs: its row is */
-        for (int f = 0; f < nf; f++) {       /* complete without it (as in Python, where it fails in the step) */
-            int feeds = n_post[3 * f] + n_post[3 * f + 1] + n_post[3 * f + 2];
-            if (n_in[f] && (s = SET(f, ivr, n_in[f], iv)) > 1) {
-                if (feeds) SET_FAIL(f, s, k);
-                if (late_fmu < 0) { late_fmu = f; late_status = s; }
+        for (int f = 0; f < nf; f++) {  /* a co-simulation FMU's inputs are set before its step unless */
+            if (n_in[f] && (me[f] || FEEDS(f))) {   /* the row reads its feedthrough outputs (as in Python) */
+                MARK(f, 1);
+                if ((s = SET(f, ivr, n_in[f], iv)) > 1) SET_FAIL(f, s, k);
             }
             int changed = 0;
             for (int j = 0; j < n_din[f]; j++) changed |= dv[j] != dlast[j];
@@ -177,27 +183,35 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         }
         for (int j = 0; j < nrow; j++)
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
-        if (late_fmu >= 0) SET_FAIL(late_fmu, late_status, k + 1);
+        mon[0] = k + 1;
         if (k == n || *term_fmu >= 0) { STEP_release(mem); return k + 1; }
+        ivr = in_vr; iv = in_val;
         for (int f = 0; f < nf; f++) {
+            if (n_in[f] && !me[f] && !FEEDS(f)) {
+                MARK(f, 1);
+                if ((s = SET(f, ivr, n_in[f], iv)) > 1) SET_FAIL(f, s, k + 1);
+            }
+            ivr += n_in[f]; iv += n_in[f];
             while (sched_cur[f] < sched_end[f] && sched_t[sched_cur[f]] <= t + 1e-9 * h) {
                 int e = sched_cur[f]++;
                 const unsigned *svr = sched_vr + sched_off[e];
                 const double *sv = sched_v + sched_off[e];
                 if (me[f]) {
                     if (me_input_event(me[f], EV_PARAMETER, svr, sched_n[e], sv)) ME_FAIL(f, k + 1);
-                } else if ((s = SET(f, svr, sched_n[e], sv)) > 1)
+                } else if ((MARK(f, 1), s = SET(f, svr, sched_n[e], sv)) > 1)
                     SET_FAIL(f, s, k + 1);
             }
             if (me[f]) {
+                MARK(f, 9);  /* the model-exchange engine (not run in a supervised process) */
                 if (!me[f]->terminated && me_advance(me[f], t, h)) ME_FAIL(f, k + 1);
                 if (me[f]->terminated && *term_fmu < 0) { *term_fmu = f; *term_time = me[f]->t; }
             } else if (version[f] == 3) {
                 int term = 0;
                 double t_last = t;
+                MARK(f, 2);
                 if ((s = do_step3(step[f], comp[f], t, h, &term, &t_last)) > 1) FAIL(f, 2, s, k + 1);
                 if (term && *term_fmu < 0) { *term_fmu = f; *term_time = t_last; }
-            } else if ((s = ((do_step_t)step[f])(comp[f], t, h, 1)) > 1) {
+            } else if ((MARK(f, 2), s = ((do_step_t)step[f])(comp[f], t, h, 1)) > 1) {
                 *term_time = t;
                 if ((s == 2 || s == 3) && *term_fmu < 0 && terminated(comp[f], bool_status[f], real_status[f], term_time))
                     *term_fmu = f;
@@ -222,6 +236,7 @@ _OUTPUT_TYPES = {"Real": 0, "Float64": 0, "Integer": 1, "Int32": 1, "Boolean": 2
 _GETTERS = {2: ("fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean"), 3: ("fmi3GetFloat64", "fmi3GetInt32", "fmi3GetBoolean")}
 
 
+SUPERVISED = hasattr(os, "fork")  # isolated co-simulation FMUs run the loop in a forked, supervised child
 _MAX_LOOP_EVENTS = 1_000_000  # model-exchange events recorded per FMU in one run (more are counted)
 
 
@@ -259,8 +274,9 @@ def fmu_loop_unsupported(system: Any) -> str | None:
     for b in fmus:
         if not isinstance(b, FMUBlock):
             return f"block {b.name!r} is neither native nor an FMU block"
-        if b.isolation == "process":
-            return f"FMU block {b.name!r} runs in its own process (isolation: process)"
+        if b.isolation == "process" and (b.fmi_kind == "me" or not SUPERVISED):
+            return (f"FMU block {b.name!r} runs in its own process (isolation: process)"
+                    + (" and is a model-exchange FMU" if SUPERVISED else ""))
         if b.fmi_kind == "me" and b.integrator != "rk4":
             return (f"model-exchange FMU block {b.name!r} integrates with {b.integrator!r} "
                     "(the compiled loop integrates with RK4)")
@@ -301,8 +317,10 @@ def _ints(values: list[int], ctype: Any = c_int) -> Any:
     return (ctype * max(len(values), 1))(*values)
 
 
-def run_fmu_loop(system: Any, settings: Any) -> Result:
-    """Run ``system`` (Jacobi, fixed step) with the loop in C; see the module docstring."""
+def run_fmu_loop(system: Any, settings: Any) -> Result | None:
+    """Run ``system`` (Jacobi, fixed step) with the loop in C; see the module docstring. With isolated
+    FMUs the loop runs in a supervised child (:mod:`cosim.blocks.fmu_loop_process`); None when it
+    could not start there (the caller then runs the Python loop, each isolated FMU in its process)."""
     from cosim.fused import cosim_step
     from cosim.system import System
 
@@ -356,31 +374,25 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
         return (_ints([len(g) for g in groups]),
                 _ints([b.variables[v].valueReference for b, g in zip(blocks, groups) for v in g], c_uint))
 
-    messages: list[LogMessage] = []
-    info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
-                   tolerance=settings.rtol, log=messages.append)
-    runs: list[Any] = []
-    failure, err = None, None
     n = settings.steps
-    try:
-        for b in fmus:
-            runs.append(b.initialize(info))
+    types = {f"{b.name}.{o}": b.variables[o].type for b in fmus for o in b.outputs}
+    dbl = POINTER(c_double)
+
+    def pointers(names: list[str | None], insts: list[Any]) -> Any:
+        return (c_void_p * max(len(insts), 1))(*[ctypes.cast(getattr(i.fmu.dll, f), c_void_p).value if f else None
+                                                 for f, i in zip(names, insts)])
+
+    def loop(runs: list[Any], rows: np.ndarray, mon: np.ndarray) -> tuple:
+        """The C loop over initialized ``runs`` into ``rows``: (rows done, failure text, FMUError, ended)."""
         engines = [r.me for r in runs if r.me is not None]
         if any(me.native is None for me in engines):
             raise LoopCompileError("the model-exchange engine (cosim/blocks/me_engine.c) could not be compiled")
         for me in engines:
             me.reserve_events(min(4 * n + 1024, _MAX_LOOP_EVENTS))
-        rows = np.empty((n + 1, len(cols)))
         carry = np.concatenate([step.sym.x0, step.sym.d0]).astype(float)
         fail = [c_int(-1), c_int(-1), c_int(0)]
         fail_time = c_double(0.0)
-        dbl = POINTER(c_double)
         versions = [r.instance.version for r in runs]
-
-        def pointers(names: list[str | None], insts: list[Any]) -> Any:
-            return (c_void_p * max(len(insts), 1))(*[ctypes.cast(getattr(i.fmu.dll, f), c_void_p).value if f else None
-                                                     for f, i in zip(names, insts)])
-
         insts = [r.instance for r in runs]
         getters = pointers([_GETTERS[i.version][ty] for i in insts for ty in range(3)], [i for i in insts for _ in range(3)])
         setters = pointers([_FUNCTIONS[i.version][1] for i in insts], insts)
@@ -400,10 +412,12 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
             din_last.ctypes.data_as(dbl) if din_last.size else (c_double * 1)(), *vrs(post, owner), src(in_names),
             c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
-            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time), *_schedules(fmus))
+            rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time), *_schedules(fmus),
+            mon.ctypes.data_as(POINTER(c_int)))
         for r in runs:
             if r.me is not None:
                 r.me.pull()
+        failure, err = None, None
         if fail[0].value >= 0:
             inst = insts[fail[0].value]
             code = fail[1].value
@@ -415,12 +429,36 @@ def run_fmu_loop(system: Any, settings: Any) -> Result:
                 t_fail = fail_time.value if code == 1 else settings.start_time + (done - (1 if code == 2 else 0)) * settings.step
                 err = FMUError(inst.block, _FUNCTIONS[inst.version][code], fail[2].value, t_fail, inst.last_error)
                 failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
-        events = {b.name: list(r.me.events) for b, r in zip(fmus, runs) if r.me is not None}
-    finally:
-        for b, r in zip(fmus, runs):
-            b.terminate(r)
-    ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
-    types = {f"{b.name}.{o}": b.variables[o].type for b in fmus for o in b.outputs}
+        ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
+        return done, failure, err, ended
+
+    def execute(rows: np.ndarray, mon: np.ndarray, log: Any, started: Any = lambda: None) -> tuple:
+        """Initialize the FMUs, call ``started()``, run the loop into ``rows`` (``mon``: its monitor, 8
+        int32), terminate: (rows done, failure text, FMUError, (block, time) of an ended simulation, events)."""
+        info = RunInfo(t0=settings.start_time, stop_time=settings.stop_time, step=settings.step,
+                       tolerance=settings.rtol, log=log)
+        runs: list[Any] = []
+        try:
+            for b in fmus:
+                runs.append(b.initialize(info))
+            started()
+            out = loop(runs, rows, mon)
+            return out + ({b.name: list(r.me.events) for b, r in zip(fmus, runs) if r.me is not None},)
+        finally:
+            for b, r in zip(fmus, runs):
+                b.terminate(r)
+
+    if any(b.isolation == "process" for b in fmus):  # the same loop in a supervised child process
+        from cosim.blocks.fmu_loop_process import run_supervised
+
+        supervised = run_supervised(execute, fmus, (n + 1, len(cols)), settings)
+        if supervised is not None:
+            done, failure, err, ended, events, messages, rows = supervised
+            return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events, err)
+        return None  # it could not start there: the caller runs the Python loop with isolated FMUs
+    messages: list[LogMessage] = []
+    rows = np.empty((n + 1, len(cols)))
+    done, failure, err, ended, events = execute(rows, np.zeros(8, np.int32), messages.append)
     return _result(system, cols, rows[:done], settings, messages, failure, ended, types, events, err)
 
 
