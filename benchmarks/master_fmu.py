@@ -14,6 +14,9 @@ co-simulation (RK4 inside) and model exchange (integrated by the master). Figure
       CVode/Euler ratios are at equal or better accuracy for us);
   FMI 2 CS plant alone in our compiled loop against ecos (ecospy) and libcosim (libcosimpy) stepping
       the same FMU (they record nothing; we record every step);
+  the paper 7.2 study exported as an SSP (robot, controller and guidance field, three FMI 2 CS FMUs
+      of ours, a feedthrough chain guidance -> controller) run by `read_ssp` in our compiled loop
+      against ecos and libcosim loading the same .ssp (they record nothing; we record every step);
   the pure-Python block loop (the fallback for FMUs the C loop does not take).
 
     python benchmarks/master_fmu.py [--steps 100000] [--smoke]
@@ -119,6 +122,60 @@ def libcosim_time(fmu: Path, n: int, vrs: dict[str, int]) -> float:
     return time.perf_counter() - t
 
 
+def study_ssp(out: Path) -> Path:
+    """The paper 7.2 study as an SSP archive (three FMI 2 CS FMUs)."""
+    from cosim.export.ssp import export_ssp
+    from cosim.export.targets import study_system
+
+    system, experiment, _ = study_system(ROOT / "studies" / "paper" / "7_2_guidance_tracking.yaml")
+    return export_ssp(system, out / "loop.ssp", experiment)
+
+
+def ssp_rates(ssp: Path, n: int, reps: int) -> list[tuple[str, float]]:
+    """Steps per second of the study SSP: ours (compiled loop), ecos, libcosim (both read the step of the
+    .ssd, 0.01 s; ours is given the same)."""
+    import zipfile
+
+    from cosim.blocks.fmu_loop import fmu_loop_unsupported
+    from cosim.export.ssp_read import read_ssp
+
+    system, experiment = read_ssp(ssp)
+    assert fmu_loop_unsupported(system) is None, fmu_loop_unsupported(system)
+    settings = Settings(stop_time=n * experiment.step_size, step=experiment.step_size)
+    simulate(system, settings)  # compiles (cached) once
+    rates = [("ours", n / best_time(lambda: simulate(system, settings), reps))]
+
+    def ecos() -> float:
+        import ecospy
+
+        with ecospy.EcosSimulation(ssp_path=str(ssp), step_size=experiment.step_size) as sim:
+            sim.init()
+            t = time.perf_counter()
+            sim.step(n)
+            return time.perf_counter() - t
+
+    def libcosim() -> float:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+        log_output_level(CosimLogLevel.ERROR)
+        folder = ssp.with_suffix("")
+        if not folder.exists():
+            with zipfile.ZipFile(ssp) as zf:
+                zf.extractall(folder)
+        execution = CosimExecution.from_ssp_file(str(folder))
+        t = time.perf_counter()
+        execution.step(n)
+        return time.perf_counter() - t
+
+    for peer, timed in (("ecos", ecos), ("libcosim", libcosim)):
+        try:
+            rates.append((peer, n / min(timed() for _ in range(reps))))
+        except ImportError as err:
+            print(f"{peer}: not installed ({err}); pip install ecospy libcosimpy")
+    return rates
+
+
 def figure(name: str, ours: float, base_name: str, base: float) -> str:
     return f"{name}: ours {ours:.3g} steps/s vs {base_name} {base:.3g} steps/s = {ours / base:.3g}x"
 
@@ -182,6 +239,10 @@ def main() -> None:
                 print(f"{peer}: not installed ({err}); pip install ecospy libcosimpy")
                 continue
             lines.append(figure("FMI 2 CS plant alone (compiled loop)", ours, peer, rate))
+        rates = ssp_rates(study_ssp(Path(tmp)), n, reps)
+        for peer, rate in rates[1:]:
+            lines.append(figure("paper 7.2 SSP, 3 FMUs with a feedthrough chain (compiled loop)", rates[0][1],
+                                f"{peer} on the same .ssp", rate))
         python_steps = max(m, 300)
         python = python_steps / best_time(lambda: simulate(closed_loop(fmus[2]), Settings(
             stop_time=python_steps * STEP, step=STEP, compiled=False)), 1)

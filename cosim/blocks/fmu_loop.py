@@ -15,8 +15,9 @@ over [t, t + h], native step with inputs held.
 
 Applies when every non-native block is an :class:`FMUBlock` (model exchange: integrated with
 RK4) whose outputs are scalar Real (Float64), Integer (Int32) or Boolean, whose connected inputs
-are scalar Real, whose outputs with feedthrough from a connected input feed no other block, no
-native block draws samples, and the system has no external inputs
+are scalar Real, whose outputs with feedthrough from a connected input feed no native block and
+close no algebraic loop (they may feed other FMUs: each row sets an FMU's inputs after the FMUs
+whose feedthrough outputs it reads), no native block draws samples, and the system has no external inputs
 (:func:`fmu_loop_unsupported` says why not otherwise).
 """
 
@@ -129,7 +130,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
              const int *u_src, int nc, double *carry, const double *p, double *rows, int *fail_fmu,
              int *fail_fn, int *fail_status, double *fail_time, int *sched_cur, const int *sched_end,
              const double *sched_t, const int *sched_n, const int *sched_off, const unsigned *sched_vr,
-             const double *sched_v, volatile int *mon) {
+             const double *sched_v, const int *order, volatile int *mon) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
@@ -143,6 +144,14 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         for (int ty = 0; ty < 3; ty++) { npre += n_pre[3 * f + ty]; npost += n_post[3 * f + ty]; }
     }
     int nrow = npre + npost + NROW;
+    int in_off[nf + 1], din_off[nf + 1], pre_off[nf + 1], post_off[nf + 1];  /* per FMU, where its values start */
+    in_off[0] = din_off[0] = pre_off[0] = post_off[0] = 0;
+    for (int f = 0; f < nf; f++) {
+        in_off[f + 1] = in_off[f] + n_in[f];
+        din_off[f + 1] = din_off[f] + n_din[f];
+        pre_off[f + 1] = pre_off[f] + n_pre[3 * f] + n_pre[3 * f + 1] + n_pre[3 * f + 2];
+        post_off[f + 1] = post_off[f] + FEEDS(f);
+    }
     double u[nu + 1], t, carry_next[nc + 1], in_val[nin + 1], din_val[ndin + 1];
     int mem = STEP_checkout(), s;
     for (int k = 0; k <= n; k++) {
@@ -155,14 +164,16 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
         res[0] = carry_next; res[1] = row + npre + npost;
         STEP(arg, res, iw, w, mem);
-        for (int j = 0; j < nin; j++) in_val[j] = row[in_src[j]];
-        for (int j = 0; j < ndin; j++) din_val[j] = row[din_src[j]];
-        const unsigned *ivr = in_vr, *ovr = post_vr, *dvr = din_vr, *pvr = pre_vr;
-        const double *iv = in_val, *dv = din_val;
-        double *dlast = din_last, *ypre = row;
-        y = row + npre;
-        for (int f = 0; f < nf; f++) {  /* a co-simulation FMU's inputs are set before its step unless */
-            if (n_in[f] && (me[f] || FEEDS(f))) {   /* the row reads its feedthrough outputs (as in Python) */
+        for (int oi = 0; oi < nf; oi++) {  /* in ``order``: an FMU's inputs after the FMUs whose */
+            int f = order[oi];               /* feedthrough outputs they read */
+            for (int j = in_off[f]; j < in_off[f + 1]; j++) in_val[j] = row[in_src[j]];
+            for (int j = din_off[f]; j < din_off[f + 1]; j++) din_val[j] = row[din_src[j]];
+            const unsigned *ivr = in_vr + in_off[f], *dvr = din_vr + din_off[f];
+            const double *iv = in_val + in_off[f], *dv = din_val + din_off[f];
+            double *dlast = din_last + din_off[f];
+            /* a co-simulation FMU's inputs are set before its step unless the row reads its feedthrough
+             * outputs (as in Python) */
+            if (n_in[f] && (me[f] || FEEDS(f))) {
                 MARK(f, 1);
                 if ((s = SET(f, ivr, n_in[f], iv)) > 1) SET_FAIL(f, s, k);
             }
@@ -172,26 +183,24 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
                 if (me_input_event(me[f], EV_INPUT, dvr, n_din[f], dv)) ME_FAIL(f, k);
                 for (int j = 0; j < n_din[f]; j++) dlast[j] = dv[j];
                 if (reread[f]) {
-                    const unsigned *rvr = pvr;
-                    double *ry = ypre;
+                    const unsigned *rvr = pre_vr + pre_off[f];
+                    double *ry = row + pre_off[f];
                     GET_ALL(f, n_pre, rvr, ry, k)
                 }
             }
-            for (int ty = 0; ty < 3; ty++) { pvr += n_pre[3 * f + ty]; ypre += n_pre[3 * f + ty]; }
+            const unsigned *ovr = post_vr + post_off[f];
+            y = row + npre + post_off[f];
             GET_ALL(f, n_post, ovr, y, k)
-            ivr += n_in[f]; iv += n_in[f]; dvr += n_din[f]; dv += n_din[f]; dlast += n_din[f];
         }
         for (int j = 0; j < nrow; j++)
             if (!isfinite(row[j])) { STEP_release(mem); return k + 1; }
         mon[0] = k + 1;
         if (k == n || *term_fmu >= 0) { STEP_release(mem); return k + 1; }
-        ivr = in_vr; iv = in_val;
         for (int f = 0; f < nf; f++) {
             if (n_in[f] && !me[f] && !FEEDS(f)) {
                 MARK(f, 1);
-                if ((s = SET(f, ivr, n_in[f], iv)) > 1) SET_FAIL(f, s, k + 1);
+                if ((s = SET(f, in_vr + in_off[f], n_in[f], in_val + in_off[f])) > 1) SET_FAIL(f, s, k + 1);
             }
-            ivr += n_in[f]; iv += n_in[f];
             while (sched_cur[f] < sched_end[f] && sched_t[sched_cur[f]] <= t + 1e-9 * h) {
                 int e = sched_cur[f]++;
                 const unsigned *svr = sched_vr + sched_off[e];
@@ -281,9 +290,11 @@ def fmu_loop_unsupported(system: Any) -> str | None:
             return (f"model-exchange FMU block {b.name!r} integrates with {b.integrator!r} "
                     "(the compiled loop integrates with RK4)")
         used = {o for (blk, o) in system.sources.values() if blk == b.name}
-        fed = sorted(_fed(system, b) & used)
+        native_used = {o for (dst, _), (blk, o) in system.sources.items() if blk == b.name and system.blocks[dst].is_native}
+        fed = sorted(_fed(system, b) & native_used)
         if fed:
-            return f"FMU block {b.name!r} has connected direct-feedthrough output(s) {', '.join(fed)}"
+            return (f"FMU block {b.name!r} has direct-feedthrough output(s) {', '.join(fed)} connected to native "
+                    "blocks (the compiled loop evaluates the native blocks before the FMUs' feedthrough outputs)")
         if any(o not in b.variables or b.variables[o].type not in _OUTPUT_TYPES for o in b.outputs):
             return f"FMU block {b.name!r} has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"
         if any(i not in b.variables or b.variables[i].type not in ("Real", "Float64")
@@ -296,7 +307,27 @@ def fmu_loop_unsupported(system: Any) -> str | None:
         if order is None or (order and used):
             return (f"model-exchange FMU block {b.name!r}: its discrete inputs' sources and the outputs other "
                     "blocks read are evaluated around its input events in an order the compiled loop does not mirror")
+    if _row_order(system, fmus) is None:
+        return "the FMUs' direct-feedthrough outputs and inputs form an algebraic loop"
     return None
+
+
+def _row_order(system: Any, fmus: list[FMUBlock]) -> list[int] | None:
+    """The FMUs' order within a row: each after those whose feedthrough outputs its inputs read (None
+    when that is circular); among free choices, the system's order."""
+    index = {b.name: f for f, b in enumerate(fmus)}
+    fed = {b.name: _fed(system, b) for b in fmus}
+    after: dict[int, set[int]] = {f: set() for f in range(len(fmus))}
+    for (dst, _), (src, out) in system.sources.items():
+        if dst in index and src in index and out in fed[src]:
+            after[index[dst]].add(index[src])
+    order: list[int] = []
+    while len(order) < len(fmus):
+        ready = [f for f in range(len(fmus)) if f not in order and after[f] <= set(order)]
+        if not ready:
+            return None
+        order.append(ready[0])
+    return order
 
 
 class LoopCompileError(RuntimeError):
@@ -413,7 +444,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
             c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
             rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time), *_schedules(fmus),
-            mon.ctypes.data_as(POINTER(c_int)))
+            _ints(_row_order(system, fmus)), mon.ctypes.data_as(POINTER(c_int)))
         for r in runs:
             if r.me is not None:
                 r.me.pull()

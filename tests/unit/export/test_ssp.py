@@ -151,3 +151,19 @@ def test_the_default_experiment_carries_the_step_as_libcosim_reads_it(ssp):
     (algorithm,) = default.iter(f"{osp}FixedStepAlgorithm")
     assert (default.get("startTime"), default.get("stopTime"), algorithm.get("baseStepSize")) == ("0.0", "3.0", "0.01")
     read_ssd(str(path), validate=True)  # and the .ssd stays valid against the SSP 1.0 schema
+
+
+def test_our_master_runs_the_ssp_in_its_compiled_loop_as_in_python(ssp):
+    """The SSP's five FMUs (field and controller with direct feedthrough, a chain robot -> field ->
+    controller -> noise -> saturation -> robot) take the compiled loop: each FMU's inputs are set after
+    the FMUs whose feedthrough outputs they read; the rows equal the Python master's to the last bit."""
+    from cosim.blocks.fmu_loop import fmu_loop_unsupported
+    from cosim.export.ssp_read import read_ssp
+    from cosim.simulate import Settings, simulate
+
+    system, experiment = read_ssp(ssp[1])
+    assert fmu_loop_unsupported(system) is None
+    settings = Settings(stop_time=experiment.stop_time, step=experiment.step_size)
+    compiled, python = simulate(system, settings), simulate(system, settings.model_copy(update={"compiled": False}))
+    assert compiled.completed and len(compiled.frame) == round(STOP / STEP) + 1
+    np.testing.assert_array_equal(compiled.frame.to_numpy(), python.frame.to_numpy())

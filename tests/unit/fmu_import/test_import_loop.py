@@ -110,6 +110,27 @@ def test_non_finite_value_stops_like_the_python_master(fmus):
     np.testing.assert_allclose(ours.frame.to_numpy(), ref.frame.to_numpy(), rtol=0, atol=1e-12)
 
 
+def test_a_feedthrough_chain_of_fmus_runs_in_the_loop_as_in_python(fmus):
+    """FMU outputs with direct feedthrough may feed other FMUs: each row sets an FMU's inputs after the
+    FMUs whose feedthrough outputs it reads (robot -> first -> second -> robot here, the blocks listed
+    out of that order), the same arithmetic as the Python master's."""
+    first = FMUBlock("first", fmus["feedthrough"], params={"gain": 0.5})
+    second = FMUBlock("second", fmus["feedthrough"], params={"gain": -2.0})
+    system = System("chain", [second, robot(fmus), first, Constant("c", {"v": 0.25})], [
+        ("robot.theta", "first.u1"), ("c.v", "first.u2"), ("first.y", "second.u1"), ("robot.x", "second.u2"),
+        ("second.y", "robot.omega_R"), ("first.w", "robot.omega_L")])
+    assert fmu_loop_unsupported(system) is None
+    settings = Settings(stop_time=2.0, step=0.01)
+    ours = run_fmu_loop(system, settings)
+    ref = simulate(system, settings.model_copy(update={"compiled": False}))
+    assert list(ours.frame.columns) == list(ref.frame.columns) and len(ours.frame) == 201
+    np.testing.assert_array_equal(ours.frame.to_numpy(), ref.frame.to_numpy())
+    theta = ref["robot.theta"].to_numpy()
+    np.testing.assert_allclose(ref["second.y"], -2.0 * 0.5 * theta, rtol=0, atol=1e-15)  # y = gain u1, chained
+    np.testing.assert_allclose(ref["first.w"], 0.25 * theta, rtol=0, atol=1e-15)  # w = u1 u2
+    assert np.ptp(theta) > 0.1  # the chain drives the robot
+
+
 @pytest.mark.parametrize("make, reason", [
     (lambda f: System("s", [FMUBlock("ball", f["bouncing_ball"], integrator="bdf"), Gain("g", 1.0)],
                       [("ball.h", "g.u")]),
@@ -117,7 +138,10 @@ def test_non_finite_value_stops_like_the_python_master(fmus):
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"])], inputs=["ft.u1"]), "external inputs"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0), Constant("c", {"v": 1.0})],
                       [("ft.y", "g.u"), ("c.v", "ft.u1")]),
-     "'ft' has connected direct-feedthrough output(s) y"),
+     "'ft' has direct-feedthrough output(s) y connected to native blocks"),
+    (lambda f: System("s", [FMUBlock("a", f["feedthrough"]), FMUBlock("b", f["feedthrough"]), Constant("c", {"v": 1.0})],
+                      [("a.y", "b.u1"), ("b.y", "a.u1"), ("c.v", "a.u2"), ("c.v", "b.u2")]),
+     "the FMUs' direct-feedthrough outputs and inputs form an algebraic loop"),
     (lambda f: System("s", [FMUBlock("dq", f["dahlquist"])]),
      "'dq' has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"),
     (lambda f: System("s", [FMUBlock("t", f["types3"])]),
