@@ -73,7 +73,7 @@ def run_supervised(execute: Callable[..., tuple], fmus: list[Any], shape: tuple[
             if wait([conn], _POLL):
                 try:
                     kind, payload = conn.recv()
-                except EOFError:
+                except (EOFError, OSError):  # the child is gone (OSError: in the middle of a message)
                     status = _reap(pid)
                     break
                 if kind == "log":
