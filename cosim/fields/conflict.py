@@ -51,7 +51,7 @@ import numpy as np
 from cosim.model import Model, ModelBuilder, Variable
 
 DEFAULTS = {"R": 0.5, "margin": 0.25, "sensing": 6.0, "circulation": 1.0, "source": 0.3, "eps": 1e-3,
-            "max_speed": 1e6}
+            "max_speed": 1e6, "brake": 0.0, "brake_range": 1.5}
 
 
 def smoothstep(t: ca.SX) -> ca.SX:
@@ -66,10 +66,11 @@ def blend(r: ca.SX, a: ca.SX, sensing: ca.SX) -> ca.SX:
     return 1 - smoothstep((r - r_in) / (sensing - r_in))
 
 
-def conflict_term(dx, dy, ux, uy, a, gamma, mu, eps):
-    """(px, py) of eq C1 for zeta = dx + i dy and relative stream U_rel = ux + i uy."""
+def conflict_term(dx, dy, ux, uy, a, gamma, mu, eps, s=None):
+    """(px, py) of eq C1 for zeta = dx + i dy and relative stream U_rel = ux + i uy (``s``: the
+    strength of source and circulation, default sqrt(|U_rel|^2 + eps^2))."""
     r2 = dx ** 2 + dy ** 2
-    s = ca.sqrt(ux ** 2 + uy ** 2 + eps ** 2)
+    s = ca.sqrt(ux ** 2 + uy ** 2 + eps ** 2) if s is None else s
     # conj(zeta)^2 = (dx^2 - dy^2) - 2i dx dy; 1/conj(zeta)^2 = zeta^2 / r^4 = ((dx^2-dy^2) + 2i dx dy)/r^4
     qr, qi = (dx ** 2 - dy ** 2) / r2 ** 2, 2 * dx * dy / r2 ** 2
     # -a^2 conj(U) zeta^2 / r^4 with conj(U) = ux - i uy
@@ -80,6 +81,19 @@ def conflict_term(dx, dy, ux, uy, a, gamma, mu, eps):
     px += k * (mu * dx - gamma * dy)
     py += k * (mu * dy + gamma * dx)
     return px, py
+
+
+def yield_factor(ux, uy, near, a, brake, brake_range, eps):
+    """f of eq C5: the product over the sensed neighbours (dx, dy, r, b(r)) of
+    1 - beta b(r) S((1 + cos phi)/2) (1 - S((r - a)/L)), phi the angle between the stream U and
+    the direction z_j - z to the neighbour: 1 with nobody ahead within L of its disk, 0 with one
+    straight ahead on its disk (beta = 1); a neighbour to the side counts half, one behind not."""
+    s0 = ca.sqrt(ux ** 2 + uy ** 2 + eps ** 2)
+    f = 1
+    for dx, dy, r, w in near:
+        ahead = smoothstep((1 - (ux * dx + uy * dy) / (s0 * r)) / 2)
+        f = f * (1 - brake * w * ahead * (1 - smoothstep((r - a) / brake_range)))
+    return f
 
 
 def neighbour_inputs(k: int, velocities: bool) -> tuple[str, ...]:
@@ -122,14 +136,23 @@ def conflict_model(neighbours: int, velocities: bool = False) -> Model:
     mu = b.parameter("source", DEFAULTS["source"], "", "source mu: outward speed at the disk / s (eq C3)", min=0.0)
     eps = b.parameter("eps", DEFAULTS["eps"], "m/s", "smoothing of |U_rel| in s", min=0.0)
     vmax = b.parameter("max_speed", DEFAULTS["max_speed"], "m/s", "cap on |g| (eq C4; the default 1e6: none)", min=0.0)
+    brake = b.parameter("brake", DEFAULTS["brake"], "", "yield strength beta in [0, 1] (eq C5; 0: off)",
+                        min=0.0, max=1.0)
+    brake_range = b.parameter("brake_range", DEFAULTS["brake_range"], "m",
+                              "gap L to a neighbour ahead below which the stream is braked (eq C5)", min=0.0)
     a = 2 * R + margin
-    gx, gy, nearest = gx0, gy0, ca.inf
+    near = []
     for xk, yk, vx, vy in others:
         dx, dy = x - xk, y - yk
-        px, py = conflict_term(dx, dy, gx0 - vx, gy0 - vy, a, gamma, mu, eps)  # eq C1
-        w = blend(ca.sqrt(dx ** 2 + dy ** 2), a, sensing)
+        r = ca.sqrt(dx ** 2 + dy ** 2)
+        near.append((dx, dy, r, blend(r, a, sensing), vx, vy))
+    f = yield_factor(gx0, gy0, [(dx, dy, r, w) for dx, dy, r, w, _, _ in near], a, brake, brake_range, eps)  # eq C5
+    gx, gy, nearest = f * gx0, f * gy0, ca.inf
+    for dx, dy, r, w, vx, vy in near:
+        s = ca.sqrt((gx0 - vx) ** 2 + (gy0 - vy) ** 2 + eps ** 2)  # source and circulation: the unbraked |U_rel|
+        px, py = conflict_term(dx, dy, f * gx0 - vx, f * gy0 - vy, a, gamma, mu, eps, s)  # eq C1, braked stream
         gx, gy = gx + w * px, gy + w * py  # eq C2
-        nearest = ca.fmin(nearest, ca.sqrt(dx ** 2 + dy ** 2))
+        nearest = ca.fmin(nearest, r)
     cap = vmax / ca.fmax(vmax, ca.sqrt(gx ** 2 + gy ** 2))  # eq C4: g * min(1, v_max / |g|)
     gx, gy = cap * gx, cap * gy
     b.output("gx", gx, "m/s", "guidance with the conflict term (eq C2)")
@@ -139,6 +162,7 @@ def conflict_model(neighbours: int, velocities: bool = False) -> Model:
     return b.build()
 
 
+CROWD = "crowd"  # the slots model's parameter: 0 = stop the run when more robots are in range than slots, 1 = keep the nearest
 FAR = 1.0e6  # an empty slot's neighbour position [m]: beyond any sensing radius, so its term is exactly 0
 
 
@@ -168,8 +192,8 @@ def conflict_slots_model(neighbours: int, slots: int) -> Model:
     nfield = len(kernel.params)
     x = ca.MX.sym("x", 0)
     u = ca.MX.sym("u", len(full.inputs))
-    p = ca.MX.sym("p", nfield + slots)
-    index = p[nfield:]
+    p = ca.MX.sym("p", nfield + slots + 1)
+    index = p[nfield:nfield + slots]
     xs = ca.vertcat(u[4::2], FAR)  # x_1..x_n, then the empty slot's
     ys = ca.vertcat(u[5::2], FAR)
     slot_u = ca.vertcat(u[:4], ca.vec(ca.horzcat(xs[index], ys[index]).T))  # x_1, y_1, x_2, y_2, ...
@@ -178,6 +202,8 @@ def conflict_slots_model(neighbours: int, slots: int) -> Model:
     variables += [Variable(slot_parameter(k), "parameter", float(neighbours), "",
                            f"neighbour in slot {k}: index into x_1..x_{neighbours} ({neighbours}: empty)")
                   for k in range(1, slots + 1)]
+    variables.append(Variable(CROWD, "parameter", 0.0, "", "more robots in range than slots: 0 stops the run, "
+                              "1 keeps the nearest (cosim.fields.neighbours)"))
     variables += [full.variables[n] for n in full.outputs]
     f = ca.Function("f", [x, u, p], [ca.MX(0, 1)], ["x", "u", "p"], ["xdot"])
     h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])

@@ -11,7 +11,10 @@ of its owner (two robots close by at most the skin), so every term left out is e
 the run equals the all-pairs field's to the last bit. Otherwise the chunk is computed again
 with a skin set from the largest displacement seen (each chunk's skin: at least SKIN, and 2.2
 times the previous chunk's largest displacement); a robot with more robots within the sensing
-radius plus the skin than it has slots stops the run, naming it and the time.
+radius plus the skin than it has slots stops the run, naming it and the time, unless its block
+says ``crowd`` = 1 (study: ``conflict: {crowd: nearest}``): then its slots hold the K nearest of
+them, as a sensor that reports K robots would, and the field is no longer the every-robot one
+(a robot left out within the sensing radius is counted in :attr:`NeighbourSchedule.dropped`).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.fields.conflict import slot_parameter
+from cosim.fields.conflict import CROWD, slot_parameter
 
 SKIN = 1.0  # m: the lists' margin beyond the sensing radius
 CHUNK_TIME = 0.5  # s of simulated time between list updates
@@ -37,6 +40,7 @@ class _Slots:
     others: tuple[int, ...]  # robot index of each neighbour input x_1..x_n, in order
     params: tuple[int, ...]  # positions of slot_1..slot_K in the system's parameter vector
     sensing: float
+    nearest: bool            # more robots in range than slots: keep the nearest (else stop the run)
 
 
 class NeighbourSchedule:
@@ -48,6 +52,7 @@ class NeighbourSchedule:
         self.iy = np.array([j for _, j in positions])
         self.skin = SKIN
         self.updates = 0  # list updates made (chunks computed, retries included)
+        self.dropped = 0  # lists (block, update) that left out a robot within the sensing radius (crowd: nearest)
 
     def positions(self, states: np.ndarray) -> np.ndarray:
         """(robots, 2) positions from a state vector (or (..., robots, 2) from rows of them)."""
@@ -65,6 +70,11 @@ class NeighbourSchedule:
         for b, near in zip(self.blocks, found):
             near = set(near)
             listed = [k for k, r in enumerate(b.others) if r in near]
+            if len(listed) > len(b.params) and b.nearest:  # the K nearest, as a sensor seeing K robots would
+                me = pos[b.own]
+                ranked = sorted(listed, key=lambda k: float(np.hypot(*(pos[b.others[k]] - me))))
+                listed = sorted(ranked[:len(b.params)])
+                self.dropped += any(np.hypot(*(pos[b.others[k]] - me)) < b.sensing for k in ranked[len(b.params):])
             if len(listed) > len(b.params):
                 raise SlotOverflow(f"block {b.block!r}, variable 'slots': {len(listed)} robots within the sensing "
                                    f"radius + {self.skin:g} m at t={t:.10g}, more than its {len(b.params)} slots "
@@ -118,7 +128,8 @@ def schedule_for(system, sym, step: float) -> NeighbourSchedule | None:
         others = tuple(robot(name, f"x_{k}", f"y_{k}") for k in range(1, n + 1))
         params = tuple(sym.params.index(f"{name}.{s}") for s in slots)
         sensing = float(sym.p0[sym.params.index(f"{name}.sensing")])
-        blocks.append(_Slots(name, own, others, params, sensing))
+        nearest = bool(sym.p0[sym.params.index(f"{name}.{CROWD}")])
+        blocks.append(_Slots(name, own, others, params, sensing, nearest))
     if not blocks:
         return None
     return NeighbourSchedule(blocks, positions, max(1, int(round(CHUNK_TIME / step))))

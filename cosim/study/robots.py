@@ -22,7 +22,7 @@ inputs down), so every robot and controller of the model library composes.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
@@ -43,8 +43,12 @@ class ConflictSpec(S._Strict):
     source: float = Field(0.3, ge=0)
     velocities: bool = False
     max_speed: float | None = Field(None, gt=0, description="cap on the guidance speed |g| (eq C4)")
+    brake: float = Field(0.0, ge=0, le=1, description="yield factor strength beta (eq C5; 0: off)")
+    brake_range: float = Field(1.5, gt=0, description="gap ahead [m] below which the stream is braked (eq C5)")
     slots: int | None = Field(None, ge=1, description="evaluate at most this many robots in range per robot, "
                               "found by a neighbour search (cost per step O(N slots)); null: every robot")
+    crowd: Literal["stop", "nearest"] = Field("stop", description="more robots in range than slots: stop the run, "
+                                              "or evaluate the nearest")
 
     @model_validator(mode="after")
     def _radii(self) -> "ConflictSpec":
@@ -205,6 +209,7 @@ def expand(config: S.StudyConfig, source: str = "study", marks: dict | None = No
         model = register_conflict(len(others), c.velocities, slots)
         blocks[f"{name}_conflict"] = S.BlockSpec(model=model, parameters={
             "R": c.R, "margin": c.margin, "sensing": c.sensing, "circulation": c.circulation, "source": c.source,
+            "brake": c.brake, "brake_range": c.brake_range,
             **({"max_speed": c.max_speed} if c.max_speed is not None else {}),
             **(_initial_slots(name, others, members, c, slots, err) if slots else {})})
         wire = [f"{name}.x -> {name}_guidance.x", f"{name}.y -> {name}_guidance.y",
@@ -246,7 +251,7 @@ def _initial_slots(name: str, others: list[str], members: dict[str, MemberSpec],
                    err) -> dict[str, float]:
     """The slots at the start (the neighbour search refills them during a run; linearization and
     the first chunk use these): the others within the sensing radius plus the lists' skin."""
-    from cosim.fields.conflict import slot_parameter
+    from cosim.fields.conflict import CROWD, slot_parameter
     from cosim.fields.neighbours import SKIN
 
     def at(m: MemberSpec) -> tuple[float, float]:
@@ -254,11 +259,14 @@ def _initial_slots(name: str, others: list[str], members: dict[str, MemberSpec],
 
     x, y = at(members[name])
     near = [k for k, o in enumerate(others) if math.hypot(at(members[o])[0] - x, at(members[o])[1] - y) <= c.sensing + SKIN]
-    if len(near) > slots:
+    if len(near) > slots and c.crowd == "stop":
         raise err(("conflict", "slots"), f"robot {name!r} starts with {len(near)} robots within the sensing radius "
                   f"+ {SKIN:g} m, more than {slots} slots")
+    if c.crowd == "nearest":
+        near = sorted(sorted(near, key=lambda k: math.hypot(at(members[others[k]])[0] - x,
+                                                           at(members[others[k]])[1] - y))[:slots])
     index = near + [len(others)] * (slots - len(near))
-    return {slot_parameter(k + 1): float(i) for k, i in enumerate(index)}
+    return {CROWD: float(c.crowd == "nearest"), **{slot_parameter(k + 1): float(i) for k, i in enumerate(index)}}
 
 
 def robots_of(config: S.StudyConfig) -> RobotsSpec | None:

@@ -31,11 +31,11 @@ def test_slots_holding_every_neighbour_in_range_give_the_all_pairs_field_to_the_
         near = [k for k in range(9) if np.hypot(*(others[k] - me)) < 4.0]
         u = np.r_[me, U, others.ravel()]
         want = _h(full, u, p)
-        got = _h(slotted, u, np.r_[p, near + [9] * (4 - len(near))])
+        got = _h(slotted, u, np.r_[p, near + [9] * (4 - len(near)), 0])
         assert np.array_equal(got[:2], want[:2])  # gx, gy
         if near:
             assert got[2] == want[2]  # nearest, exact below the sensing radius
-    empty = _h(slotted, u, np.r_[p, [9] * 4])
+    empty = _h(slotted, u, np.r_[p, [9] * 4, 0])
     assert np.array_equal(empty[:2], u[2:4]) and empty[2] == pytest.approx(np.hypot(FAR - u[0], FAR - u[1]))
 
 
@@ -43,7 +43,7 @@ def test_slot_field_jacobian_against_finite_differences():
     """Differentiable through the gather: d(gx, gy)/d(inputs) by CasADi (MX) against central
     differences, a neighbour in the blend zone and one close; the gathered ones only."""
     m = conflict_slots_model(4, 2)
-    p = np.r_[m.param_vector()[:-2], [1, 3]]  # slots: neighbours 2 and 4
+    p = np.r_[m.param_vector()[:-3], [1, 3, 0]]  # slots: neighbours 2 and 4
     u = np.array([0.0, 0.0, 0.6, 0.3, 9.0, 9.0, 4.2, 0.5, -8.0, 5.0, 1.1, -1.3])
     uu = ca.MX.sym("u", len(u))
     J = np.asarray(ca.Function("J", [uu], [ca.jacobian(m.h(ca.MX(0, 1), uu, p)[:2], uu)])(u))
