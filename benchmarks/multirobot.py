@@ -48,10 +48,8 @@ def ring_radius(n: int) -> float:
     return max(3.0 if SMOKE else 8.0, 1.5 * n * 2 * (2 * R + MARGIN) / (2 * math.pi))
 
 
-def sensing(n: int) -> float:
-    """Sensing radius: at least 6 m and 1.05 ring radii, so a crowd at the centre senses itself whole
-    (README "Many robots": with 6 m and source 0.3, 16 robots pile up in the middle)."""
-    return max(6.0, 1.05 * ring_radius(n))
+SENSING, BRAKE, BRAKE_RANGE = 6.0, 1.0, 1.5  # a fixed sensing radius; the yield factor (eq C5) on
+ANTIPODAL_SLOTS = 2 if SMOKE else 8  # K, whatever N: the K nearest robots within the sensing radius (crowd: nearest)
 
 
 def horizon(n: int) -> float:
@@ -65,10 +63,16 @@ def ring(n: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
     return start, -start
 
 
-def hpf_study(n: int, robot: dict, stop: float) -> str:
+def hpf_study(n: int, robot: dict, stop: float, slots: bool = True) -> str:
+    """The antipodal swap as a study; ``slots``: the neighbour search with K = ANTIPODAL_SLOTS slots
+    (used where N - 1 > K; positions only, so not with the dynamic robots' sensed velocities),
+    else every robot evaluated (the same field while nobody has more than K robots in range)."""
+    conflict = {"R": R, "margin": MARGIN, "sensing": SENSING, "source": SOURCE, "brake": BRAKE,
+                "brake_range": BRAKE_RANGE, "velocities": robot is DYNAMIC, "max_speed": SPEED}
+    if slots and robot is not DYNAMIC:
+        conflict.update(slots=ANTIPODAL_SLOTS, crowd="nearest")
     data = {"name": f"antipodal {n}", "robots": {**robot, "ring": {"count": n, "radius": ring_radius(n)},
-                                                 "conflict": {"R": R, "margin": MARGIN, "sensing": sensing(n), "source": SOURCE,
-                                                              "velocities": robot is DYNAMIC, "max_speed": SPEED},
+                                                 "conflict": conflict,
                                                  "target_field": {"type": "point", "guidance": {
                                                      "mode": "normalized", "scale": SPEED, "radius": SLOW}}},
             "simulation": {"stop_time": stop, "step": STEP, "fused": True}, "outputs": {"plots": []}}
@@ -119,14 +123,16 @@ def _run(text: str, name: str, stop: float, robots: list[str], warm: bool = Fals
     return f, p, np.stack([f[f"{r}.theta"].to_numpy() for r in robots], axis=1), wall
 
 
-def _simulate(n: int, robot: dict, stop: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate())."""
-    f, p, heading, wall = _run(hpf_study(n, robot, stop), f"antipodal_{n}", stop, [f"robot{k}" for k in range(1, n + 1)])
+def _simulate(n: int, robot: dict, stop: float, slots: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(time, positions (T, N, 2), headings (T, N), wall seconds of simulate(), set-up included)."""
+    f, p, heading, wall = _run(hpf_study(n, robot, stop, slots), f"antipodal_{n}", stop,
+                               [f"robot{k}" for k in range(1, n + 1)])
     return f["time"].to_numpy(), p, heading, wall
 
 
 def orca(n: int, stop: float, jitter: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """ORCA (pyrvo) agents of radius R and max speed SPEED, preferred velocity = the point field's
+    """ORCA (pyrvo) agents of radius R and max speed SPEED, sensing as ours (the K = ANTIPODAL_SLOTS
+    nearest within SENSING: RVO2's neighborDist, maxNeighbors), preferred velocity = the point field's
     normalized guidance toward each target; ``jitter``: each preferred velocity perturbed by up to
     ``jitter`` m/s in a random direction every step (seeded); RVO2's own examples use 1e-4 "to avoid
     deadlocks due to perfect symmetry". Returns (time, positions, velocity headings, wall seconds)."""
@@ -137,7 +143,7 @@ def orca(n: int, stop: float, jitter: float = 1e-4) -> tuple[np.ndarray, np.ndar
     t0 = time.perf_counter()
     sim = pyrvo.RVOSimulator()
     sim.set_time_step(STEP)
-    sim.set_agent_defaults(sensing(n), max(n - 1, 1), ORCA_HORIZON, ORCA_HORIZON, R, SPEED, (0.0, 0.0))
+    sim.set_agent_defaults(SENSING, ANTIPODAL_SLOTS, ORCA_HORIZON, ORCA_HORIZON, R, SPEED, (0.0, 0.0))
     for p in start:
         sim.add_agent(tuple(p))
     steps = int(round(stop / STEP))
@@ -180,7 +186,7 @@ def metrics(t: np.ndarray, p: np.ndarray, heading: np.ndarray, target: np.ndarra
 
 
 def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
-              compiled: bool = False) -> tuple[float, int]:
+              compiled: bool = False, slots: bool = True) -> tuple[float, int]:
     """(wall seconds per fused step, CasADi instructions of the step): the fused step function
     (cosim.fused.fused_step, one RK4 step of the whole closed loop) run by a mapaccum over
     ``steps`` steps, best of three; set-up and compilation are outside the timing. ``text``: a
@@ -188,7 +194,7 @@ def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
     mapaccum as C (as a run with conflict slots uses it)."""
     from cosim.fused import compile_function, fused_step
 
-    step = fused_step(_system(text or hpf_study(n, robot, 1.0), f"step_{n}.yaml"), STEP)
+    step = fused_step(_system(text or hpf_study(n, robot, 1.0, slots), f"step_{n}.yaml"), STEP)
     fun = step.function
     run = fun.mapaccum("run", steps)
     run = compile_function(run) if compiled else run
@@ -225,7 +231,7 @@ def figures(out: Path, runs: dict, costs: dict) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
-    shown = [n for n in (8, 32) if ("kinematic", n) in runs] or [max(n for _, n in runs)]
+    shown = [n for n in (8, 32) if ("kinematic", n) in runs] or [max(n for k, n in runs if k == "kinematic")]
     fig, axes = plt.subplots(len(shown), 2, figsize=(10, 5 * len(shown)), squeeze=False)
     for row, n in zip(axes, shown):
         for ax, (label, key) in zip(row, (("HPF conflict field, kinematic DDRs", "kinematic"), ("ORCA (pyrvo), jitter 0.1", "orca"))):
@@ -246,8 +252,10 @@ def figures(out: Path, runs: dict, costs: dict) -> None:
         ns = sorted(n for k, n in costs if k == key)
         if ns:
             c = np.array([costs[(key, n)] for n in ns]) * 1e6
-            ax.loglog(ns, c, style, label=f"HPF fused step, {key} DDRs")
-    for key, style, label in (("files", "^-", "files crossing, every robot evaluated"),
+            ax.loglog(ns, c, style, label=f"antipodal swap, {key} DDRs, every robot evaluated")
+    for key, style, label in (("antipodal_c", "D-", f"antipodal swap, {ANTIPODAL_SLOTS} slots (C)"),
+                              ("antipodal_vm", "d--", f"antipodal swap, {ANTIPODAL_SLOTS} slots (VM)"),
+                              ("files", "^-", "files crossing, every robot evaluated"),
                               ("files_slots", "v-", f"files crossing, {SLOTS} slots (neighbour search)")):
         ns = sorted(n for k, n in costs if k == key)
         if ns:
@@ -279,15 +287,27 @@ def main() -> None:
     costs: dict = {}
     rows = []
     with threadpool_limits(1):
+        steps = 50 if args.smoke else 500
         for key, robot, ns in (("kinematic", KINEMATIC, kin), ("dynamic", DYNAMIC, dyn)):
             for n in ns:
                 stop = 8.0 if args.smoke else horizon(n)
                 t, p, h, wall = _simulate(n, robot, stop)
                 m = metrics(t, p, h, ring(n, ring_radius(n))[1], wall)
                 runs[(key, n)] = (t, p, h, m)
-                costs[(key, n)], instructions = step_cost(n, robot, 50 if args.smoke else 500)
-                rows.append({"method": f"HPF {key}", "N": n, **m, "step_cost_us": costs[(key, n)] * 1e6,
-                             "instructions": instructions})
+                slotted = key == "kinematic" and n - 1 > ANTIPODAL_SLOTS
+                # the baseline: every robot evaluated (the all-SX step in CasADi's VM, as a run without slots uses it)
+                costs[(key, n)], instructions = step_cost(n, robot, steps, slots=False)
+                if slotted:  # ours: K slots, the step compiled to C as the run uses it (and in the VM)
+                    costs[("antipodal_c", n)], _ = step_cost(n, robot, steps, compiled=not args.smoke)
+                    costs[("antipodal_vm", n)], _ = step_cost(n, robot, steps)
+                rows.append({"method": f"HPF {key}" + (" slots" if slotted else ""), "N": n, **m,
+                             "step_cost_us": costs[("antipodal_c" if slotted else key, n)] * 1e6,
+                             "instructions": 0 if slotted else instructions})
+                if slotted:  # the same field with every robot evaluated: same outcome while nobody has > K in range
+                    t, p, h, wall = _simulate(n, robot, stop, slots=False)
+                    runs[("every", n)] = (t, p, h, metrics(t, p, h, ring(n, ring_radius(n))[1], wall))
+                    rows.append({"method": "HPF kin., every", "N": n, **runs[("every", n)][3],
+                                 "step_cost_us": costs[(key, n)] * 1e6, "instructions": instructions})
                 if key == "kinematic":
                     for label, jitter in (("ORCA jitter 1e-4", 1e-4), ("ORCA jitter 0.1", 0.1)):
                         t, p, h, wall = orca(n, stop, jitter=jitter)
@@ -295,6 +315,9 @@ def main() -> None:
                         runs[("orca", n)] = (t, p, h, m)  # the last one (jitter 0.1) is the baseline shown
                         rows.append({"method": label, "N": n, **m, "step_cost_us": wall / (len(t) - 1) * 1e6,
                                      "instructions": 0})
+        for n in ([] if args.smoke else [64]):  # the slotted step's cost only (every robot's takes minutes to build)
+            costs[("antipodal_c", n)], _ = step_cost(n, KINEMATIC, steps, compiled=True)
+            costs[("antipodal_vm", n)], _ = step_cost(n, KINEMATIC, steps)
         files = {}
         for n in kin + ([] if args.smoke else [64]):  # 64: the slots only (every-robot's step takes minutes to build)
             stop, slots = (8.0 if args.smoke else 26.0), min(SLOTS, n - 1)
@@ -333,7 +356,23 @@ def main() -> None:
         print(f"{n:>4}{cell('kinematic'):>12}{cell('files'):>11}{cell('files_slots'):>10}{cell('files_slots_c'):>9}"
               f"{r['collisions']:>6}{r['arrived']:>6}/{n:<2}{r['min_separation']:>10.3f}{r['wall_per_step'] * 1e6:>13.1f}"
               f"{every:>15}{str(files[n].get('same', '-')):>12}")
+    anti = sorted(n for k, n in costs if k == "antipodal_c")  # where the slots are used (N - 1 > K)
+    print(f"antipodal swap, cost per fused step [us] (sensing {SENSING:g} m, {ANTIPODAL_SLOTS} slots where N - 1 > "
+          f"{ANTIPODAL_SLOTS}; every robot: the same field, all N - 1 others evaluated, VM):")
+    print(f"{'N':>4}{'slots C':>10}{'slots VM':>10}{'every, VM':>11}{'every: instr.':>15}")
+    instr = {r["N"]: r["instructions"] for r in rows if r["method"] in ("HPF kinematic", "HPF kin., every")}
+    for n in sorted(set(anti) | set(kin)):
+        cell = (lambda key: f"{costs[(key, n)] * 1e6:.1f}" if (key, n) in costs else "-")
+        print(f"{n:>4}{cell('antipodal_c'):>10}{cell('antipodal_vm'):>10}{cell('kinematic'):>11}{instr.get(n, '-'):>15}")
     slot_ns = [n for n in sorted(files) if n - 1 > SLOTS]  # where the slots are used (N - 1 > K)
+    every = [n for n in kin if n >= (anti[0] if anti else 0)]
+    if len(anti) >= 2 and len(every) >= 2:
+        e_ours, e_every = (exponent(ns, [costs[(key, n)] for n in ns]) for key, ns in (("antipodal_c", anti), ("kinematic", every)))
+        e_vm = exponent(anti, [costs[("antipodal_vm", n)] for n in anti])
+        print(f"cost per step exponent (antipodal swap, {ANTIPODAL_SLOTS} slots, C, N = {anti[0]}..{anti[-1]}): ours "
+              f"{e_ours:.3g} vs every robot evaluated (VM, N = {every[0]}..{every[-1]}) {e_every:.3g} = {e_ours / e_every:.3g}x")
+        print(f"cost per step exponent (antipodal swap, {ANTIPODAL_SLOTS} slots, VM, N = {anti[0]}..{anti[-1]}): ours "
+              f"{e_vm:.3g} vs every robot evaluated (VM, N = {every[0]}..{every[-1]}) {e_every:.3g} = {e_vm / e_every:.3g}x")
     fits = (("files crossing, slots, C", "files_slots_c", slot_ns), ("files crossing, every robot, VM", "files", kin),
             ("antipodal swap, every robot, VM", "kinematic", kin))
     for label, key, ns in fits:
@@ -351,14 +390,24 @@ def main() -> None:
                         ("total path length [m]", ours["path_length"], base["path_length"]),
                         ("largest turn rate [rad/s]", ours["max_turn_rate"], base["max_turn_rate"]),
                         ("wall time per simulated second, set-up included [s]", ours["wall_per_sim_s"], base["wall_per_sim_s"]),
-                        ("wall time per step [us]", costs[("kinematic", big)] * 1e6, orca_step)):
+                        ("wall time per step [us]", costs[("antipodal_c" if ("antipodal_c", big) in costs else "kinematic", big)] * 1e6,
+                         orca_step)):
         print(f"antipodal N={big} {label}: ours {a:.4g} vs ORCA (jitter 0.1) {b:.4g} = {a / b if b else math.inf:.3g}x")
-    small, large = (next(r["instructions"] for r in rows if r["method"] == "HPF kinematic" and r["N"] == k) for k in (kin[0], big))
+    if ("every", big) in runs:
+        ev = runs[("every", big)][3]
+        print(f"antipodal N={big} wall time per simulated second, set-up included [s]: ours ({ANTIPODAL_SLOTS} slots) "
+              f"{ours['wall_per_sim_s']:.4g} vs every robot evaluated {ev['wall_per_sim_s']:.4g} = "
+              f"{ours['wall_per_sim_s'] / ev['wall_per_sim_s']:.3g}x")
+        print(f"antipodal N={big} wall time per step [us]: ours ({ANTIPODAL_SLOTS} slots, C) {costs[('antipodal_c', big)] * 1e6:.4g} "
+              f"vs every robot evaluated (VM) {costs[('kinematic', big)] * 1e6:.4g} = "
+              f"{costs[('antipodal_c', big)] / costs[('kinematic', big)]:.3g}x")
+    small, large = instr[kin[0]], instr[big]
     linear = big / kin[0]
-    print(f"step instructions growth N={kin[0]}->{big} (kinematic): ours {large / small:.3g} vs linear {linear:.3g} = "
-          f"{large / small / linear:.3g}x")
+    print(f"step instructions growth N={kin[0]}->{big} (kinematic, every robot evaluated): ours {large / small:.3g} vs "
+          f"linear {linear:.3g} = {large / small / linear:.3g}x")
     growth = costs[("kinematic", big)] / costs[("kinematic", kin[0])]
-    print(f"step time growth N={kin[0]}->{big} (kinematic): ours {growth:.3g} vs linear {linear:.3g} = {growth / linear:.3g}x")
+    print(f"step time growth N={kin[0]}->{big} (kinematic, every robot evaluated): ours {growth:.3g} vs linear "
+          f"{linear:.3g} = {growth / linear:.3g}x")
 
 
 if __name__ == "__main__":
