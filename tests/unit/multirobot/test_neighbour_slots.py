@@ -107,32 +107,32 @@ def test_slots_need_a_fused_run_and_positions_only():
 
 
 def test_antipodal_swap_of_32_with_a_fixed_sensing_radius_and_8_slots():
-    """32 kinematic DDRs on a circle of radius 19.1 m, each to its antipode; every robot senses
-    the others within 6 m and evaluates at most the 8 nearest (crowd: nearest), the yield factor
-    (eq C5) on: no two closer than 2R, all arrive. The crowd at the centre has more than 8
-    robots within the sensing radius + skin of some robot, so the nearest are kept (measured:
-    357 of the lists left out a robot within the sensing radius). Pinned: closest approach
-    1.490 m, last arrival (within 0.1 m for good) 59.65 s, as benchmarks/multirobot.py measures."""
-    import cosim.fields.neighbours as nb
+    """studies/multirobot/antipodal_32.yaml: 32 kinematic DDRs on a circle of radius 19.1 m, each
+    to its antipode; every robot senses the others within 6 m and evaluates at most the 8
+    nearest (crowd: nearest), the yield factor (eq C5) on: no two closer than 2R, all arrive.
+    The crowd at the centre puts more than 8 robots within the sensing radius + skin of some
+    robots, so the nearest are kept. Pinned from measurement: closest approach 1.490 m, last
+    arrival (within 0.1 m for good) 59.65 s (as benchmarks/multirobot.py), 357 lists that
+    left out a robot within the sensing radius."""
+    from pathlib import Path
 
-    n, radius = 32, 1.5 * 32 * 2 * 1.25 / (2 * PI)
+    import cosim.fields.neighbours as nb
+    from cosim.study.run import run_study
+
+    n = 32
     schedules = []
     original = nb.NeighbourSchedule.parameters
     nb.NeighbourSchedule.parameters = lambda self, p, states, t: schedules.append(self) or original(self, p, states, t)
     try:
-        outcome, f = run(study_text({**DDR, "conflict": {**CONFLICT, "sensing": 6.0, "slots": 8, "crowd": "nearest",
-                                                         "brake": 1.0, "brake_range": 1.5},
-                                     "target_field": {"type": "point", "guidance": {"mode": "normalized", "scale": 1.0,
-                                                                                    "radius": 1.0}},
-                                     "ring": {"count": n, "radius": radius}, "arrive": {"tolerance": 0.1, "by": 90.0}},
-                                    90.0, step=0.05))
+        outcome = run_study(Path(__file__).resolve().parents[3] / "studies" / "multirobot" / "antipodal_32.yaml", None)
     finally:
         nb.NeighbourSchedule.parameters = original
     assert len(outcome.checks) == 2 * n and outcome.passed, [c.as_dict() for c in outcome.checks if not c.passed]
+    f = outcome.runs["base"].frame
     p = np.stack([f[[f"robot{k}.x", f"robot{k}.y"]].to_numpy() for k in range(1, n + 1)], axis=1)
     d = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1) + np.eye(n) * 1e9
     assert d.min() == pytest.approx(1.490, abs=1e-3)
-    err = np.linalg.norm(p - (-p[0])[None], axis=-1)
+    err = np.linalg.norm(p - (-p[0])[None], axis=-1)  # each target is the antipode of the start
     t = f["time"].to_numpy()
     assert t[np.flatnonzero((err > 0.1).any(axis=1))[-1] + 1] == pytest.approx(59.65, abs=1e-9)
     assert schedules[-1].dropped == 357  # the crowd overflowed the slots: the nearest were kept
