@@ -115,3 +115,19 @@ def test_every_robot_and_controller_of_the_library_in_one_fleet():
     assert d == pytest.approx(1.5951, abs=1e-3)
     gap = np.hypot(f["onemotor.x"].iloc[-1] - 5.663119, f["onemotor.y"].iloc[-1] - 4.114497)
     assert gap > 13.0  # stalled 0.06 m after its start
+
+
+def test_every_robot_of_the_library_with_the_yield_factor():
+    """studies/multirobot/mixed_fleet.yaml with the yield factor on (eq C5, beta = 1, L = 1.5 m) and
+    source 1 (as the 32-robot swap): still conflict-free, the same four arrive. Measured closest
+    approach 2.410 m (1.595 m without it)."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[3] / "studies" / "multirobot" / "mixed_fleet.yaml").read_text()
+    braked = text.replace("source: 0.3, max_speed: 1.0}", "source: 1.0, max_speed: 1.0, brake: 1.0, brake_range: 1.5}")
+    assert braked != text
+    outcome, f = run(braked)
+    assert outcome.passed, [c.as_dict() for c in outcome.checks if not c.passed]
+    robots = ["ddr", "fsr", "skid", "onemotor", "dynamic"]
+    d = min(distance(f, a, b).min() for i, a in enumerate(robots) for b in robots[i + 1:])
+    assert d == pytest.approx(2.4096, abs=1e-3)
