@@ -185,13 +185,13 @@ def metrics(t: np.ndarray, p: np.ndarray, heading: np.ndarray, target: np.ndarra
             "max_turn_rate": float(turn.max()), "wall_per_sim_s": wall / float(t[-1])}
 
 
-def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
-              compiled: bool = False, slots: bool = True) -> tuple[float, int]:
-    """(wall seconds per fused step, CasADi instructions of the step): the fused step function
-    (cosim.fused.fused_step, one RK4 step of the whole closed loop) run by a mapaccum over
-    ``steps`` steps, best of three; set-up and compilation are outside the timing. ``text``: a
-    study instead of the antipodal swap (the slots as filled at its start); ``compiled``: the
-    mapaccum as C (as a run with conflict slots uses it)."""
+def step_runner(n: int, robot: dict | None, steps: int, text: str | None = None, compiled: bool = False,
+                slots: bool = True):
+    """(a callable running ``steps`` fused steps, CasADi instructions of one step): the fused step
+    function (cosim.fused.fused_step, one RK4 step of the whole closed loop) under a mapaccum;
+    set-up and compilation happen here, outside any timing. ``text``: a study instead of the
+    antipodal swap (the slots as filled at its start); ``compiled``: the mapaccum as C (as a run
+    with conflict slots uses it)."""
     from cosim.fused import compile_function, fused_step
 
     step = fused_step(_system(text or hpf_study(n, robot, 1.0, slots), f"step_{n}.yaml"), STEP)
@@ -200,12 +200,26 @@ def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
     run = compile_function(run) if compiled else run
     args = [np.concatenate([step.sym.x0, step.sym.d0]), np.arange(steps)[None, :] * STEP,
             *[np.zeros((fun.size1_in(i), 1)) for i in (2, 3, 4)], step.sym.p0]
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        run(*args)
-        best = min(best, time.perf_counter() - t0)
-    return best / steps, int(fun.n_instructions())
+    return (lambda: run(*args)), int(fun.n_instructions())
+
+
+def best_per_step(runners: list, steps: int, repeats: int = 3) -> list[float]:
+    """Wall seconds per step of each runner, best of ``repeats``, the runners timed in turn (so a
+    load change on the shared machine hits all of them alike)."""
+    best = [math.inf] * len(runners)
+    for _ in range(repeats):
+        for k, run in enumerate(runners):
+            t0 = time.perf_counter()
+            run()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return [b / steps for b in best]
+
+
+def step_cost(n: int, robot: dict | None, steps: int, text: str | None = None,
+              compiled: bool = False, slots: bool = True) -> tuple[float, int]:
+    """(wall seconds per fused step, instructions) of :func:`step_runner`, best of three."""
+    run, instructions = step_runner(n, robot, steps, text, compiled, slots)
+    return best_per_step([run], steps)[0], instructions
 
 
 def files_run(n: int, slots: int | None, stop: float) -> dict:
@@ -218,9 +232,10 @@ def files_run(n: int, slots: int | None, stop: float) -> dict:
     return {**m, "wall_per_step": wall / (len(f) - 1), "frame": f}
 
 
-def exponent(ns: list[int], costs: list[float]) -> float:
-    """Slope of log(cost) against log(N), least squares over N >= 4 (N = 2 is mostly overhead)."""
-    keep = [k for k, n in enumerate(ns) if n >= 4] if len(ns) > 2 else list(range(len(ns)))
+def exponent(ns: list[int], costs: list[float], every_n: bool = False) -> float:
+    """Slope of log(cost) against log(N), least squares over N >= 4 (N = 2 is mostly overhead;
+    ``every_n``: over all the N given)."""
+    keep = [k for k, n in enumerate(ns) if n >= 4] if len(ns) > 2 and not every_n else list(range(len(ns)))
     return float(np.polyfit(np.log(np.array(ns)[keep]), np.log(np.array(costs)[keep]), 1)[0])
 
 
@@ -255,6 +270,7 @@ def figures(out: Path, runs: dict, costs: dict) -> None:
             ax.loglog(ns, c, style, label=f"antipodal swap, {key} DDRs, every robot evaluated")
     for key, style, label in (("antipodal_c", "D-", f"antipodal swap, {ANTIPODAL_SLOTS} slots (C)"),
                               ("antipodal_vm", "d--", f"antipodal swap, {ANTIPODAL_SLOTS} slots (VM)"),
+                              ("every", "x:", "antipodal swap, every robot evaluated (VM, timed in turn)"),
                               ("files", "^-", "files crossing, every robot evaluated"),
                               ("files_slots", "v-", f"files crossing, {SLOTS} slots (neighbour search)")):
         ns = sorted(n for k, n in costs if k == key)
@@ -282,13 +298,14 @@ def main() -> None:
 
     check_folder(args.out, force=args.force)
     kin = [2, 4] if args.smoke else [2, 4, 8, 16, 32]  # --smoke: small ring, short runs
+    extra = [] if args.smoke else [64]  # ours (slots) and ORCA only: every robot's step takes minutes to build
     dyn = [2] if args.smoke else [2, 4, 8]
     runs: dict = {}
     costs: dict = {}
     rows = []
     with threadpool_limits(1):
         steps = 50 if args.smoke else 500
-        for key, robot, ns in (("kinematic", KINEMATIC, kin), ("dynamic", DYNAMIC, dyn)):
+        for key, robot, ns in (("kinematic", KINEMATIC, kin + extra), ("dynamic", DYNAMIC, dyn)):
             for n in ns:
                 stop = 8.0 if args.smoke else horizon(n)
                 t, p, h, wall = _simulate(n, robot, stop)
@@ -296,14 +313,12 @@ def main() -> None:
                 runs[(key, n)] = (t, p, h, m)
                 slotted = key == "kinematic" and n - 1 > ANTIPODAL_SLOTS
                 # the baseline: every robot evaluated (the all-SX step in CasADi's VM, as a run without slots uses it)
-                costs[(key, n)], instructions = step_cost(n, robot, steps, slots=False)
-                if slotted:  # ours: K slots, the step compiled to C as the run uses it (and in the VM)
-                    costs[("antipodal_c", n)], _ = step_cost(n, robot, steps, compiled=not args.smoke)
-                    costs[("antipodal_vm", n)], _ = step_cost(n, robot, steps)
+                if n not in extra:
+                    costs[(key, n)], instructions = step_cost(n, robot, steps, slots=False)
                 rows.append({"method": f"HPF {key}" + (" slots" if slotted else ""), "N": n, **m,
-                             "step_cost_us": costs[("antipodal_c" if slotted else key, n)] * 1e6,
+                             "step_cost_us": math.nan if slotted else costs[(key, n)] * 1e6,
                              "instructions": 0 if slotted else instructions})
-                if slotted:  # the same field with every robot evaluated: same outcome while nobody has > K in range
+                if slotted and n not in extra:  # the same field, every robot evaluated (same outcome while <= K in range)
                     t, p, h, wall = _simulate(n, robot, stop, slots=False)
                     runs[("every", n)] = (t, p, h, metrics(t, p, h, ring(n, ring_radius(n))[1], wall))
                     rows.append({"method": "HPF kin., every", "N": n, **runs[("every", n)][3],
@@ -315,11 +330,22 @@ def main() -> None:
                         runs[("orca", n)] = (t, p, h, m)  # the last one (jitter 0.1) is the baseline shown
                         rows.append({"method": label, "N": n, **m, "step_cost_us": wall / (len(t) - 1) * 1e6,
                                      "instructions": 0})
-        for n in ([] if args.smoke else [64]):  # the slotted step's cost only (every robot's takes minutes to build)
-            costs[("antipodal_c", n)], _ = step_cost(n, KINEMATIC, steps, compiled=True)
-            costs[("antipodal_vm", n)], _ = step_cost(n, KINEMATIC, steps)
+        # the cost per step where the slots are used (N - 1 > K): ours (C, as a run uses it, and the VM) and the
+        # same field with every robot evaluated (VM; N <= 32: beyond, its step takes minutes to build), timed in turn
+        for n in ([4, 6] if args.smoke else [16, 24, 32, 48, 64]):
+            runners = [step_runner(n, KINEMATIC, steps, compiled=not args.smoke)[0], step_runner(n, KINEMATIC, steps)[0]]
+            if n <= 32:
+                every, costs[("every_instructions", n)] = step_runner(n, KINEMATIC, steps, slots=False)
+                runners.append(every)
+            timed = best_per_step(runners, steps, repeats=3 if args.smoke else 7)
+            costs[("antipodal_c", n)], costs[("antipodal_vm", n)] = timed[:2]
+            if n <= 32:
+                costs[("every", n)] = timed[2]
+        for r in rows:
+            if r["method"] == "HPF kinematic slots":
+                r["step_cost_us"] = costs[("antipodal_c", r["N"])] * 1e6
         files = {}
-        for n in kin + ([] if args.smoke else [64]):  # 64: the slots only (every-robot's step takes minutes to build)
+        for n in kin + extra:  # 64: the slots only
             stop, slots = (8.0 if args.smoke else 26.0), min(SLOTS, n - 1)
             steps = 50 if args.smoke else 500
             costs[("files_slots_c", n)], _ = step_cost(n, None, steps, files_study(n, slots, 1.0), compiled=not args.smoke)
@@ -361,18 +387,19 @@ def main() -> None:
           f"{ANTIPODAL_SLOTS}; every robot: the same field, all N - 1 others evaluated, VM):")
     print(f"{'N':>4}{'slots C':>10}{'slots VM':>10}{'every, VM':>11}{'every: instr.':>15}")
     instr = {r["N"]: r["instructions"] for r in rows if r["method"] in ("HPF kinematic", "HPF kin., every")}
-    for n in sorted(set(anti) | set(kin)):
+    instr.update({n: v for (k, n), v in costs.items() if k == "every_instructions"})
+    for n in anti:
         cell = (lambda key: f"{costs[(key, n)] * 1e6:.1f}" if (key, n) in costs else "-")
-        print(f"{n:>4}{cell('antipodal_c'):>10}{cell('antipodal_vm'):>10}{cell('kinematic'):>11}{instr.get(n, '-'):>15}")
+        print(f"{n:>4}{cell('antipodal_c'):>10}{cell('antipodal_vm'):>10}{cell('every'):>11}{instr.get(n, '-'):>15}")
     slot_ns = [n for n in sorted(files) if n - 1 > SLOTS]  # where the slots are used (N - 1 > K)
-    every = [n for n in kin if n >= (anti[0] if anti else 0)]
-    if len(anti) >= 2 and len(every) >= 2:
-        e_ours, e_every = (exponent(ns, [costs[(key, n)] for n in ns]) for key, ns in (("antipodal_c", anti), ("kinematic", every)))
-        e_vm = exponent(anti, [costs[("antipodal_vm", n)] for n in anti])
-        print(f"cost per step exponent (antipodal swap, {ANTIPODAL_SLOTS} slots, C, N = {anti[0]}..{anti[-1]}): ours "
-              f"{e_ours:.3g} vs every robot evaluated (VM, N = {every[0]}..{every[-1]}) {e_every:.3g} = {e_ours / e_every:.3g}x")
-        print(f"cost per step exponent (antipodal swap, {ANTIPODAL_SLOTS} slots, VM, N = {anti[0]}..{anti[-1]}): ours "
-              f"{e_vm:.3g} vs every robot evaluated (VM, N = {every[0]}..{every[-1]}) {e_every:.3g} = {e_vm / e_every:.3g}x")
+    every = sorted(n for k, n in costs if k == "every")
+    fit = (lambda key, ns: exponent(ns, [costs[(key, n)] for n in ns], every_n=True))
+    e_every = fit("every", every)
+    for label, key in (("C" if not SMOKE else "VM (--smoke: not compiled)", "antipodal_c"), ("VM", "antipodal_vm")):
+        for ns in sorted({tuple(n for n in anti if n in every), tuple(anti)}):
+            print(f"cost per step exponent (antipodal swap, {ANTIPODAL_SLOTS} slots, {label}, N = {ns[0]}..{ns[-1]}): ours "
+                  f"{fit(key, ns):.3g} vs every robot evaluated (VM, N = {every[0]}..{every[-1]}) {e_every:.3g} = "
+                  f"{fit(key, ns) / e_every:.3g}x")
     fits = (("files crossing, slots, C", "files_slots_c", slot_ns), ("files crossing, every robot, VM", "files", kin),
             ("antipodal swap, every robot, VM", "kinematic", kin))
     for label, key, ns in fits:
@@ -391,16 +418,17 @@ def main() -> None:
                         ("largest turn rate [rad/s]", ours["max_turn_rate"], base["max_turn_rate"]),
                         ("wall time per simulated second, set-up included [s]", ours["wall_per_sim_s"], base["wall_per_sim_s"]),
                         ("wall time per step [us]", costs[("antipodal_c" if ("antipodal_c", big) in costs else "kinematic", big)] * 1e6,
-                         orca_step)):
+                         orca_step)):  # ours: as the run uses it (C with slots)
         print(f"antipodal N={big} {label}: ours {a:.4g} vs ORCA (jitter 0.1) {b:.4g} = {a / b if b else math.inf:.3g}x")
     if ("every", big) in runs:
         ev = runs[("every", big)][3]
         print(f"antipodal N={big} wall time per simulated second, set-up included [s]: ours ({ANTIPODAL_SLOTS} slots) "
               f"{ours['wall_per_sim_s']:.4g} vs every robot evaluated {ev['wall_per_sim_s']:.4g} = "
               f"{ours['wall_per_sim_s'] / ev['wall_per_sim_s']:.3g}x")
+    if ("every", big) in costs:
         print(f"antipodal N={big} wall time per step [us]: ours ({ANTIPODAL_SLOTS} slots, C) {costs[('antipodal_c', big)] * 1e6:.4g} "
-              f"vs every robot evaluated (VM) {costs[('kinematic', big)] * 1e6:.4g} = "
-              f"{costs[('antipodal_c', big)] / costs[('kinematic', big)]:.3g}x")
+              f"vs every robot evaluated (VM) {costs[('every', big)] * 1e6:.4g} = "
+              f"{costs[('antipodal_c', big)] / costs[('every', big)]:.3g}x")
     small, large = instr[kin[0]], instr[big]
     linear = big / kin[0]
     print(f"step instructions growth N={kin[0]}->{big} (kinematic, every robot evaluated): ours {large / small:.3g} vs "
