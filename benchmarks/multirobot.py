@@ -280,6 +280,9 @@ def figures(out: Path, runs: dict, costs: dict) -> None:
     c0 = costs[("kinematic", ns[0])] * 1e6
     ax.loglog(ns, [c0 * n / ns[0] for n in ns], "k:", label="linear in N")
     ax.loglog(ns, [c0 * (n / ns[0]) ** 2 for n in ns], "k--", lw=0.8, label="quadratic in N")
+    ticks = sorted({n for _, n in costs})
+    ax.set_xticks(ticks, [str(n) for n in ticks])
+    ax.minorticks_off()
     ax.set(xlabel="robots N", ylabel="wall time per step [us]", title="cost per fused step (marginal)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
@@ -426,7 +429,7 @@ def main() -> None:
               f"{ours['wall_per_sim_s']:.4g} vs every robot evaluated {ev['wall_per_sim_s']:.4g} = "
               f"{ours['wall_per_sim_s'] / ev['wall_per_sim_s']:.3g}x")
     if ("every", big) in costs:
-        print(f"antipodal N={big} wall time per step [us]: ours ({ANTIPODAL_SLOTS} slots, C) {costs[('antipodal_c', big)] * 1e6:.4g} "
+        print(f"antipodal N={big} wall time per step [us]: ours ({ANTIPODAL_SLOTS} slots, {'VM' if SMOKE else 'C'}) {costs[('antipodal_c', big)] * 1e6:.4g} "
               f"vs every robot evaluated (VM) {costs[('every', big)] * 1e6:.4g} = "
               f"{costs[('antipodal_c', big)] / costs[('every', big)]:.3g}x")
     small, large = instr[kin[0]], instr[big]

@@ -33,6 +33,18 @@ neighbours in range the terms are superposed; eq C3 then holds up to the other n
 terms at that circle, which decay as 1/r (circulation, source) and 1/r^2 (doublet); this is
 checked in simulation, not proved.
 
+Crowds (README "Crowds: the yield factor"): a neighbour at the side speeds the stream up (its
+doublet adds a^2 U / r^2 along U), so converging robots side by side squeeze together. The yield
+factor (eq C5) brakes the stream, not the source and circulation:
+
+    f = prod_j [1 - beta b(r_j) S((1 + cos phi_j)/2) (1 - S((r_j - a)/L))]
+    g = f U + sum_j b(r_j) p_j,  p_j of eq C1 with U_rel = f U - V_j and s = sqrt(|U - V_j|^2 + eps^2)
+
+phi_j the angle between U and z_j - z: a neighbour ahead within L of its disk brakes, one at the
+side half, one behind not. Eq C3 is unchanged (the doublet cancels the normal part of any uniform
+stream, f U too); beta = 0 (the default) gives C1-C4 to the last bit. f depends on the positions,
+so where it varies the field is smooth but no longer exactly a potential flow.
+
 The circulation gives every robot the same passing rule: gamma > 0 turns the flow
 counter-clockwise around each neighbour, so two robots meeting head on both swerve to their
 own right. Exactly symmetric meetings do not stall: on the axis of a head-on meeting the
@@ -112,7 +124,7 @@ def conflict_model(neighbours: int, velocities: bool = False) -> Model:
         raise ValueError(f"a conflict field needs at least one neighbour, got {neighbours}")
     name = f"conflict_{neighbours}" + ("_v" if velocities else "")
     b = ModelBuilder(name, f"Conflict-resolving field over {neighbours} sensed robot(s) (paper 7.11)",
-                     ("13", "C1", "C2"))
+                     ("13", "C1", "C2", "C5"))
     x = b.input("x", 0.0, "m", "robot x")
     y = b.input("y", 0.0, "m", "robot y")
     gx0 = b.input("gx0", 0.0, "m/s", "own field's guidance -dV/dx (eq 13)")
@@ -209,7 +221,7 @@ def conflict_slots_model(neighbours: int, slots: int) -> Model:
     h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])
     return Model.from_functions(f"conflict_{neighbours}_slots_{slots}",
                                 f"Conflict-resolving field over {slots} of {neighbours} robot(s) (paper 7.11)",
-                                variables, f, h, full.outputs, ("13", "C1", "C2"))
+                                variables, f, h, full.outputs, ("13", "C1", "C2", "C5"))
 
 
 def hand_jacobian(dx: float, dy: float, ux: float, uy: float, a: float, gamma: float, mu: float,

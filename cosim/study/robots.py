@@ -33,8 +33,9 @@ GUIDED = ("gx", "gy")
 
 
 class ConflictSpec(S._Strict):
-    """Parameters of the conflict field (eq C1-C4): safety radius R, margin, sensing radius,
-    circulation gamma, source mu, speed cap; ``velocities``: also sense the others' velocities."""
+    """Parameters of the conflict field (eq C1-C5): safety radius R, margin, sensing radius,
+    circulation gamma, source mu, speed cap, the yield factor (brake, brake_range); ``velocities``:
+    also sense the others' velocities; ``slots``/``crowd``: the neighbour search."""
 
     R: float = Field(0.5, gt=0)
     margin: float = Field(0.25, ge=0)
