@@ -16,14 +16,18 @@ def _g(model, u):
     return np.asarray(model.h([], u, model.param_vector())).ravel()
 
 
-def test_reference_points_out_of_the_disk_on_its_circle():
-    """Eq C3: n . g = mu s on |X - X_j| = a, s = sqrt(|U|^2 + eps^2), for any stream U."""
+@pytest.mark.parametrize("brake", [0.0, 1.0])
+def test_reference_points_out_of_the_disk_on_its_circle(brake):
+    """Eq C3: n . g = mu s on |X - X_j| = a, s = sqrt(|U|^2 + eps^2), for any stream U; also with
+    the yield factor of eq C5 on (the doublet cancels the braked stream's normal part, the source
+    keeps the unbraked s)."""
     m = conflict_model(1)
+    p = m.param_vector({"brake": brake, "brake_range": 1.5})
     rng = np.random.default_rng(3)
     for _ in range(50):
         U, c, phi = rng.normal(size=2) * 2, rng.normal(size=2) * 5, rng.uniform(0, 2 * np.pi)
         n = np.array([np.cos(phi), np.sin(phi)])
-        g = _g(m, [*(c + A * n), *U, *c])
+        g = np.asarray(m.h([], [*(c + A * n), *U, *c], p)).ravel()
         assert n @ g[:2] == pytest.approx(MU * np.sqrt(U @ U + EPS ** 2), rel=1e-12, abs=1e-14)
         assert g[2] == pytest.approx(A, rel=1e-12)  # nearest: the distance to the neighbour
 

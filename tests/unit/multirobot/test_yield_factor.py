@@ -1,6 +1,6 @@
 """The yield factor of the conflict field (eq C5) against independent computations: the stream
-braked by the neighbours ahead, the source and circulation kept, eq C3 still exact, and the
-CasADi Jacobian against finite differences."""
+braked by the neighbours ahead, the source and circulation kept, and the CasADi Jacobian against
+finite differences (eq C3 with it: tests/unit/multirobot/test_conflict_field.py)."""
 
 from __future__ import annotations
 
@@ -51,18 +51,6 @@ def test_side_counts_half_behind_not_and_factors_multiply():
     assert g[0] == pytest.approx(side * (1 + doublets), rel=1e-12) and abs(g[1]) < 1e-15
     g2 = _g(m, [0.0, 0.0, 1.0, 0.0, 0.0, r, 0.0, -r], source=0.0, circulation=0.0)  # both sides
     assert g2[0] == pytest.approx(side ** 2 * (1 + 2 * A ** 2 / r ** 2), rel=1e-12)
-
-
-def test_reference_still_points_out_of_the_disk_when_braking():
-    """Eq C3 with eq C5: n . g = mu s on |X - X_j| = a for any stream (the doublet cancels the
-    braked stream's normal part; the source keeps the unbraked s)."""
-    m = conflict_model(1)
-    rng = np.random.default_rng(11)
-    for _ in range(50):
-        U, c, phi = rng.normal(size=2) * 2, rng.normal(size=2) * 5, rng.uniform(0, 2 * np.pi)
-        n = np.array([np.cos(phi), np.sin(phi)])
-        g = _g(m, [*(c + A * n), *U, *c])
-        assert n @ g[:2] == pytest.approx(MU * np.sqrt(U @ U + EPS ** 2), rel=1e-11, abs=1e-13)
 
 
 @pytest.mark.parametrize("velocities", [False, True])
