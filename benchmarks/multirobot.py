@@ -335,7 +335,7 @@ def main() -> None:
                                      "instructions": 0})
         # the cost per step where the slots are used (N - 1 > K): ours (C, as a run uses it, and the VM) and the
         # same field with every robot evaluated (VM; N <= 32: beyond, its step takes minutes to build), timed in turn
-        for n in ([4, 6] if args.smoke else [16, 24, 32, 48, 64]):
+        for n in ([4, 12] if args.smoke else [16, 24, 32, 48, 64]):  # --smoke: far apart, so noise cannot flip the fit
             runners = [step_runner(n, KINEMATIC, steps, compiled=not args.smoke)[0], step_runner(n, KINEMATIC, steps)[0]]
             if n <= 32:
                 every, costs[("every_instructions", n)] = step_runner(n, KINEMATIC, steps, slots=False)
