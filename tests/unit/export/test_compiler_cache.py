@@ -7,6 +7,7 @@ import ctypes
 import hashlib
 import logging
 import os
+import shutil
 import stat
 import subprocess
 import sys
@@ -81,7 +82,9 @@ def test_a_truncated_cached_library_is_detected_and_rebuilt(monkeypatch, tmp_pat
     again = cached_library(CODE, "answer", "test")
     assert again == lib and again.read_bytes() == good  # rebuilt, the same bytes
     assert "does not match its hash" in caplog.text
-    assert ctypes.CDLL(str(again)).answer() == 42
+    loaded = tmp_path / "loaded.so"  # load a copy: the cached file is rewritten in place below, and a library
+    shutil.copyfile(again, loaded)    # changed under its mapping crashes the process's exit (a forked child's exit(3))
+    assert ctypes.CDLL(str(loaded)).answer() == 42
     altered = good.replace(b"\x2a\x00\x00\x00", b"\x2b\x00\x00\x00", 1)  # mov $42 -> $43: same size
     assert altered != good
     lib.write_bytes(altered)
