@@ -206,32 +206,49 @@ def _linked(cxc, cyc, ic0, jc0, ic, jc):  # pragma: no cover - compiled
             or (cyc[max(ic0, ic), jc0] > 0.0 and cxc[ic, max(jc0, jc)] > 0.0))
 
 
-def _restrict_py(r, rc, freec, inv_w, cxc, cyc):  # pragma: no cover - compiled
-    """Transpose of the prolongation: bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized."""
+def _restrict_py(r, rc, freec, inv_w, links):  # pragma: no cover - compiled
+    """Transpose of the prolongation (bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
+    ``inv_w``, across the faces ``links`` allows), gathered per coarse row: fine rows 2ic and 2ic+1 give
+    their own coarse row weight 3/4, rows 2ic-1 and 2ic+2 give it 1/4 when linked in y."""
     ny, nx = r.shape
     nyc, nxc = rc.shape
-    w = (0.25, 0.75, 0.75, 0.25)
     for row in numba.prange(nyc):
-        ic = np.int64(row)  # a signed index: mixed with prange's unsigned one, max() would give a float
+        ic = np.int64(row)
         for jc in range(nxc):
-            s = 0.0
-            if freec[ic, jc]:
-                for a in range(4):
-                    i = 2 * ic - 1 + a
-                    if 0 <= i < ny:
-                        for b in range(4):
-                            j = 2 * jc - 1 + b
-                            if 0 <= j < nx and _linked(cxc, cyc, i // 2, j // 2, ic, jc):
-                                s += w[a] * w[b] * r[i, j] * inv_w[i, j]
-            rc[ic, jc] = s
+            rc[ic, jc] = 0.0
+        for a in range(4):
+            i = 2 * ic - 1 + a
+            if i < 0 or i >= ny:
+                continue
+            own = a == 1 or a == 2  # the fine row's own coarse row is ic (else ic is its y neighbour)
+            for j in range(nx):
+                v = r[i, j]
+                if v == 0.0:
+                    continue
+                v *= inv_w[i, j]
+                fl = links[i, j]
+                jc = j // 2
+                jc2 = jc - 1 if j % 2 == 0 else jc + 1
+                if own:
+                    rc[ic, jc] += 0.5625 * v
+                    if fl & 1:
+                        rc[ic, jc2] += 0.1875 * v
+                else:
+                    if fl & 2:
+                        rc[ic, jc] += 0.1875 * v
+                    if fl & 4:
+                        rc[ic, jc2] += 0.0625 * v
+        for jc in range(nxc):
+            if not freec[ic, jc]:
+                rc[ic, jc] = 0.0
 
 
-def _prolong_add_py(ec, e, free, inv_w, cxc, cyc):  # pragma: no cover - compiled
-    """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, the weights
-    renormalized over active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the
-    correction to zero as a Dirichlet one must."""
+def _prolong_add_py(ec, e, free, inv_w, links):  # pragma: no cover - compiled
+    """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, from the
+    coarse neighbours ``links`` allows (bit 1: x, 2: y, 4: diagonal), the weights renormalized over
+    active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the correction to zero
+    as a Dirichlet one must."""
     ny, nx = e.shape
-    nyc, nxc = ec.shape
     for row in numba.prange(ny):
         i = np.int64(row)
         ic = i // 2
@@ -240,20 +257,22 @@ def _prolong_add_py(ec, e, free, inv_w, cxc, cyc):  # pragma: no cover - compile
             if free[i, j]:
                 jc = j // 2
                 jc2 = jc - 1 if j % 2 == 0 else jc + 1
+                fl = links[i, j]
                 s = 0.5625 * ec[ic, jc]
-                if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic, jc2):
+                if fl & 1:
                     s += 0.1875 * ec[ic, jc2]
-                if 0 <= ic2 < nyc:
-                    if _linked(cxc, cyc, ic, jc, ic2, jc):
-                        s += 0.1875 * ec[ic2, jc]
-                    if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic2, jc2):
-                        s += 0.0625 * ec[ic2, jc2]
+                if fl & 2:
+                    s += 0.1875 * ec[ic2, jc]
+                if fl & 4:
+                    s += 0.0625 * ec[ic2, jc2]
                 e[i, j] += s * inv_w[i, j]
 
 
 @numba.njit(cache=True)
-def _interpolation_weights(active_c, inv_w, cxc, cyc):  # pragma: no cover - compiled
-    """1 / (sum of the bilinear weights of a fine cell's active coarse neighbours)."""
+def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cover - compiled
+    """Per fine cell: which coarse neighbours it interpolates from besides its own coarse cell (``links``
+    bits 1: the x neighbour, 2: the y neighbour, 4: the diagonal one; in range and linked, see
+    :func:`_linked`), and 1 / (sum of the bilinear weights of those that are active)."""
     ny, nx = inv_w.shape
     nyc, nxc = active_c.shape
     for i in range(ny):
@@ -262,15 +281,20 @@ def _interpolation_weights(active_c, inv_w, cxc, cyc):  # pragma: no cover - com
         for j in range(nx):
             jc = j // 2
             jc2 = jc - 1 if j % 2 == 0 else jc + 1
+            fl = 0
             s = 0.5625 * active_c[ic, jc]
             if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic, jc2):
                 s += 0.1875 * active_c[ic, jc2]
+                fl |= 1
             if 0 <= ic2 < nyc:
                 if _linked(cxc, cyc, ic, jc, ic2, jc):
                     s += 0.1875 * active_c[ic2, jc]
+                    fl |= 2
                 if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic2, jc2):
                     s += 0.0625 * active_c[ic2, jc2]
+                    fl |= 4
             inv_w[i, j] = 1.0 / s if s > 0 else 0.0
+            links[i, j] = fl
 
 
 def _compiled(fn):
@@ -299,6 +323,7 @@ class _Level:
     ground: np.ndarray  # conductance to zero of fixed fine cells the level does not resolve
     active: np.ndarray  # bool: free or Dirichlet-coupled (interpolation uses only these)
     inv_w: np.ndarray  # renormalization of the interpolation from the next coarser level
+    links: np.ndarray  # uint8: coarse neighbours the interpolation from the next level uses
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
 
     @property
@@ -441,7 +466,7 @@ def _coarsen(lv: "_Level") -> "_Level":
     _coarse_masks(lv.free, lv.active, fixed_c, active_c)
     cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
-    _interpolation_weights(active_c.astype(np.float64), lv.inv_w, cxc, cyc)
+    _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     return _level(cxc, cyc, fixed_c, ground_c, active_c)
 
 
@@ -453,7 +478,7 @@ def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray
     fine = active is None
     active = np.empty(shape, np.bool_) if fine else active
     _level_arrays(cx, cy, np.ascontiguousarray(fixed), ground, active, diag, inv_diag, free, fine)
-    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape))
+    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8))
 
 
 @numba.njit(cache=True)
@@ -556,9 +581,9 @@ class MultigridPreconditioner:
         residual(e, f, cx, cy, lv.diag, r)
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
-        nxt.kernels[2](r, fc, nxt.free, lv.inv_w, nxt.cx, nxt.cy)
+        nxt.kernels[2](r, fc, nxt.free, lv.inv_w, lv.links)
         ec = self._cycle(k + 1, fc)
-        prolong(ec, e, lv.free, lv.inv_w, nxt.cx, nxt.cy)
+        prolong(ec, e, lv.free, lv.inv_w, lv.links)
         for _ in range(self.smoothing):
             sweep(e, f, cx, cy, lv.inv_diag, 1, chunks, False)
         return e
