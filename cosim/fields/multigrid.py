@@ -39,28 +39,62 @@ _COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned at 512^2: 0.5 -> 14, 1.5 -> 9 iterations)
 
 
+@numba.njit(cache=True)
+def _free_runs(free):  # pragma: no cover - compiled
+    """The free cells of each row as runs: cells ``runs[k, 0] <= j < runs[k, 1]`` of row i for
+    ``ptr[i] <= k < ptr[i + 1]``.  The kernels visit only these, so a sub-domain in a large box
+    costs in proportion to its free cells, not to the box."""
+    ny, nx = free.shape
+    ptr = np.zeros(ny + 1, np.int64)
+    count = 0
+    for i in range(ny):
+        inside = False
+        for j in range(nx):
+            if free[i, j] and not inside:
+                count += 1
+            inside = free[i, j] != 0
+    runs = np.empty((count, 2), np.int64)
+    k = 0
+    for i in range(ny):
+        j = 0
+        while j < nx:
+            if free[i, j]:
+                a = j
+                while j < nx and free[i, j]:
+                    j += 1
+                runs[k, 0], runs[k, 1] = a, j
+                k += 1
+            else:
+                j += 1
+        ptr[i + 1] = k
+    return ptr, runs
+
+
 @numba.njit(inline="always", cache=True)
-def _row(e, f, cx, cy, inv_diag, i, color, zero):  # pragma: no cover - compiled
-    """Gauss-Seidel update of one colour of row i; inv_diag is 0 on fixed cells, which so stay 0."""
+def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
+    """Gauss-Seidel update of one colour of the free cells of row i (fixed cells stay 0)."""
     ny, nx = e.shape
-    if zero:  # the sweep starts from e = 0: this colour's neighbours are all zero
-        for j in range((i + color) % 2, nx, 2):
-            e[i, j] = f[i, j] * inv_diag[i, j]
-        return
-    for j in range((i + color) % 2, nx, 2):
-        s = f[i, j]
-        if j > 0:
-            s += cx[i, j] * e[i, j - 1]
-        if j < nx - 1:
-            s += cx[i, j + 1] * e[i, j + 1]
-        if i > 0:
-            s += cy[i, j] * e[i - 1, j]
-        if i < ny - 1:
-            s += cy[i + 1, j] * e[i + 1, j]
-        e[i, j] = s * inv_diag[i, j]
+    for k in range(ptr[i], ptr[i + 1]):
+        a, b = runs[k, 0], runs[k, 1]
+        start = a + ((a + i + color) & 1)
+        if zero:  # the sweep starts from e = 0: this colour's neighbours are all zero
+            for j in range(start, b, 2):
+                e[i, j] = f[i, j] * inv_diag[i, j]
+            continue
+        for j in range(start, b, 2):
+            s = f[i, j]
+            if j > 0:
+                s += cx[i, j] * e[i, j - 1]
+            if j < nx - 1:
+                s += cx[i, j + 1] * e[i, j + 1]
+            if i > 0:
+                s += cy[i, j] * e[i - 1, j]
+            if i < ny - 1:
+                s += cy[i + 1, j] * e[i + 1, j]
+            e[i, j] = s * inv_diag[i, j]
 
 
-def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cover - compiled
+def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
     """One red-black sweep, colour ``first`` then the other, in a single pass over memory: the
     second colour of row i-1 is updated right after the first colour of row i.  Rows are split
     into chunks (one per thread); the second colour of each chunk's edge rows waits for all
@@ -71,22 +105,22 @@ def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cover 
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
         for i in range(a, b):
-            _row(e, f, cx, cy, inv_diag, i, first, zero)
+            _row(e, f, cx, cy, inv_diag, i, first, zero, ptr, runs)
             if i - 1 > a:
-                _row(e, f, cx, cy, inv_diag, i - 1, second, False)
+                _row(e, f, cx, cy, inv_diag, i - 1, second, False, ptr, runs)
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row(e, f, cx, cy, inv_diag, a, second, False)
+        _row(e, f, cx, cy, inv_diag, a, second, False, ptr, runs)
         if b - 1 > a:
-            _row(e, f, cx, cy, inv_diag, b - 1, second, False)
+            _row(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
 
 
-def _residual_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
-    """r = f - A e on free cells (diag 0 on fixed cells, where f is 0 too)."""
+def _residual_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
+    """r = f - A e on free cells (r is left untouched, i.e. 0, on fixed cells, where f is 0 too)."""
     ny, nx = e.shape
     for i in numba.prange(ny):
-        for j in range(nx):
-            if diag[i, j] != 0.0:
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
                 s = f[i, j] - diag[i, j] * e[i, j]
                 if j > 0:
                     s += cx[i, j] * e[i, j - 1]
@@ -97,32 +131,33 @@ def _residual_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
                 if i < ny - 1:
                     s += cy[i + 1, j] * e[i + 1, j]
                 r[i, j] = s
-            else:
-                r[i, j] = 0.0
 
 
 @numba.njit(inline="always", cache=True)
-def _row_u(e, f, cx, cy, inv_diag, i, color, zero):  # pragma: no cover - compiled
+def _row_u(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
     """As ``_row`` with the same conductance cx (cy) on every interior face (scalars)."""
     ny, nx = e.shape
-    if zero:
-        for j in range((i + color) % 2, nx, 2):
-            e[i, j] = f[i, j] * inv_diag[i, j]
-        return
-    for j in range((i + color) % 2, nx, 2):
-        s = f[i, j]
-        if j > 0:
-            s += cx * e[i, j - 1]
-        if j < nx - 1:
-            s += cx * e[i, j + 1]
-        if i > 0:
-            s += cy * e[i - 1, j]
-        if i < ny - 1:
-            s += cy * e[i + 1, j]
-        e[i, j] = s * inv_diag[i, j]
+    for k in range(ptr[i], ptr[i + 1]):
+        a, b = runs[k, 0], runs[k, 1]
+        start = a + ((a + i + color) & 1)
+        if zero:
+            for j in range(start, b, 2):
+                e[i, j] = f[i, j] * inv_diag[i, j]
+            continue
+        for j in range(start, b, 2):
+            s = f[i, j]
+            if j > 0:
+                s += cx * e[i, j - 1]
+            if j < nx - 1:
+                s += cx * e[i, j + 1]
+            if i > 0:
+                s += cy * e[i - 1, j]
+            if i < ny - 1:
+                s += cy * e[i + 1, j]
+            e[i, j] = s * inv_diag[i, j]
 
 
-def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cover - compiled
+def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
     """``_sweep_py`` for uniform interior conductances (the Dirichlet HPF's finest level): two
     fewer arrays to stream."""
     ny = e.shape[0]
@@ -131,22 +166,22 @@ def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero):  # pragma: no cove
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
         for i in range(a, b):
-            _row_u(e, f, cx, cy, inv_diag, i, first, zero)
+            _row_u(e, f, cx, cy, inv_diag, i, first, zero, ptr, runs)
             if i - 1 > a:
-                _row_u(e, f, cx, cy, inv_diag, i - 1, second, False)
+                _row_u(e, f, cx, cy, inv_diag, i - 1, second, False, ptr, runs)
     for k in numba.prange(chunks):
         a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row_u(e, f, cx, cy, inv_diag, a, second, False)
+        _row_u(e, f, cx, cy, inv_diag, a, second, False, ptr, runs)
         if b - 1 > a:
-            _row_u(e, f, cx, cy, inv_diag, b - 1, second, False)
+            _row_u(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
 
 
-def _residual_u_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
+def _residual_u_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
     """``_residual_py`` for uniform interior conductances (scalars cx, cy)."""
     ny, nx = e.shape
     for i in numba.prange(ny):
-        for j in range(nx):
-            if diag[i, j] != 0.0:
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
                 s = f[i, j] - diag[i, j] * e[i, j]
                 if j > 0:
                     s += cx * e[i, j - 1]
@@ -157,37 +192,39 @@ def _residual_u_py(e, f, cx, cy, diag, r):  # pragma: no cover - compiled
                 if i < ny - 1:
                     s += cy * e[i + 1, j]
                 r[i, j] = s
-            else:
-                r[i, j] = 0.0
 
 
-def _step_py(u, r, p, q, alpha):  # pragma: no cover - compiled
-    """u += alpha p, r += alpha q; returns |r|^2 (one pass for CG)."""
+def _step_py(u, r, p, q, alpha, ptr, runs):  # pragma: no cover - compiled
+    """u += alpha p, r += alpha q on free cells; returns |r|^2 (one pass for CG)."""
     ny, nx = u.shape
     acc = 0.0
     for i in numba.prange(ny):
-        for j in range(nx):
-            u[i, j] += alpha * p[i, j]
-            r[i, j] += alpha * q[i, j]
-            acc += r[i, j] * r[i, j]
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
+                u[i, j] += alpha * p[i, j]
+                r[i, j] += alpha * q[i, j]
+                acc += r[i, j] * r[i, j]
     return acc
 
 
-def _dot_py(a, b):  # pragma: no cover - compiled
+def _dot_py(a, b, ptr, runs):  # pragma: no cover - compiled
+    """sum a b over free cells."""
     ny, nx = a.shape
     acc = 0.0
     for i in numba.prange(ny):
-        for j in range(nx):
-            acc += a[i, j] * b[i, j]
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
+                acc += a[i, j] * b[i, j]
     return acc
 
 
-def _xpby_py(p, z, beta):  # pragma: no cover - compiled
-    """p = z + beta p."""
+def _xpby_py(p, z, beta, ptr, runs):  # pragma: no cover - compiled
+    """p = z + beta p on free cells."""
     ny, nx = p.shape
     for i in numba.prange(ny):
-        for j in range(nx):
-            p[i, j] = z[i, j] + beta * p[i, j]
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
+                p[i, j] = z[i, j] + beta * p[i, j]
 
 
 @numba.njit(inline="always", cache=True)
@@ -206,44 +243,44 @@ def _linked(cxc, cyc, ic0, jc0, ic, jc):  # pragma: no cover - compiled
             or (cyc[max(ic0, ic), jc0] > 0.0 and cxc[ic, max(jc0, jc)] > 0.0))
 
 
-def _restrict_py(r, rc, freec, inv_w, links):  # pragma: no cover - compiled
-    """Transpose of the prolongation (bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
-    ``inv_w``, across the faces ``links`` allows), gathered per coarse row: fine rows 2ic and 2ic+1 give
-    their own coarse row weight 3/4, rows 2ic-1 and 2ic+2 give it 1/4 when linked in y."""
+def _restrict_py(r, rc, inv_w, links, ptrc, runsc):  # pragma: no cover - compiled
+    """Transpose of the prolongation on the free coarse cells (``ptrc``, ``runsc``): each gathers the
+    4 x 4 fine cells around it with bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
+    ``inv_w``, where the fine cell's ``links`` allow it (r is 0 on fixed fine cells)."""
     ny, nx = r.shape
-    nyc, nxc = rc.shape
+    nyc = rc.shape[0]
     for row in numba.prange(nyc):
         ic = np.int64(row)
-        for jc in range(nxc):
-            rc[ic, jc] = 0.0
-        for a in range(4):
-            i = 2 * ic - 1 + a
-            if i < 0 or i >= ny:
-                continue
-            own = a == 1 or a == 2  # the fine row's own coarse row is ic (else ic is its y neighbour)
-            for j in range(nx):
-                v = r[i, j]
-                if v == 0.0:
-                    continue
-                v *= inv_w[i, j]
-                fl = links[i, j]
-                jc = j // 2
-                jc2 = jc - 1 if j % 2 == 0 else jc + 1
-                if own:
-                    rc[ic, jc] += 0.5625 * v
-                    if fl & 1:
-                        rc[ic, jc2] += 0.1875 * v
-                else:
-                    if fl & 2:
-                        rc[ic, jc] += 0.1875 * v
-                    if fl & 4:
-                        rc[ic, jc2] += 0.0625 * v
-        for jc in range(nxc):
-            if not freec[ic, jc]:
-                rc[ic, jc] = 0.0
+        for k in range(ptrc[ic], ptrc[ic + 1]):
+            for jc in range(runsc[k, 0], runsc[k, 1]):
+                s = 0.0
+                for a in range(4):
+                    i = 2 * ic - 1 + a
+                    if i < 0 or i >= ny:
+                        continue
+                    yown = a == 1 or a == 2  # the fine row's own coarse row is ic (else its y neighbour)
+                    for b in range(4):
+                        j = 2 * jc - 1 + b
+                        if j < 0 or j >= nx:
+                            continue
+                        v = r[i, j]
+                        if v == 0.0:
+                            continue
+                        fl = links[i, j]
+                        if b == 1 or b == 2:
+                            if yown:
+                                s += 0.5625 * v * inv_w[i, j]
+                            elif fl & 2:
+                                s += 0.1875 * v * inv_w[i, j]
+                        elif yown:
+                            if fl & 1:
+                                s += 0.1875 * v * inv_w[i, j]
+                        elif fl & 4:
+                            s += 0.0625 * v * inv_w[i, j]
+                rc[ic, jc] = s
 
 
-def _prolong_add_py(ec, e, free, inv_w, links):  # pragma: no cover - compiled
+def _prolong_add_py(ec, e, inv_w, links, ptr, runs):  # pragma: no cover - compiled
     """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, from the
     coarse neighbours ``links`` allows (bit 1: x, 2: y, 4: diagonal), the weights renormalized over
     active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the correction to zero
@@ -253,8 +290,8 @@ def _prolong_add_py(ec, e, free, inv_w, links):  # pragma: no cover - compiled
         i = np.int64(row)
         ic = i // 2
         ic2 = ic - 1 if i % 2 == 0 else ic + 1
-        for j in range(nx):
-            if free[i, j]:
+        for k in range(ptr[i], ptr[i + 1]):
+            for j in range(runs[k, 0], runs[k, 1]):
                 jc = j // 2
                 jc2 = jc - 1 if j % 2 == 0 else jc + 1
                 fl = links[i, j]
@@ -324,11 +361,14 @@ class _Level:
     active: np.ndarray  # bool: free or Dirichlet-coupled (interpolation uses only these)
     inv_w: np.ndarray  # renormalization of the interpolation from the next coarser level
     links: np.ndarray  # uint8: coarse neighbours the interpolation from the next level uses
+    ptr: np.ndarray  # the free cells as runs per row (see _free_runs): what the kernels visit
+    runs: np.ndarray
+    cells: int  # free cells: what a kernel pass costs
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
 
     @property
     def parallel(self) -> bool:
-        return self.free.size >= PARALLEL_CELLS
+        return self.cells >= PARALLEL_CELLS
 
     @property
     def kernels(self):
@@ -478,7 +518,9 @@ def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray
     fine = active is None
     active = np.empty(shape, np.bool_) if fine else active
     _level_arrays(cx, cy, np.ascontiguousarray(fixed), ground, active, diag, inv_diag, free, fine)
-    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8))
+    ptr, runs = _free_runs(free)
+    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8), ptr, runs,
+                  int((runs[:, 1] - runs[:, 0]).sum()))
 
 
 @numba.njit(cache=True)
@@ -576,16 +618,16 @@ class MultigridPreconditioner:
         sweep, residual, _, prolong, cx, cy = lv.kernels
         chunks = numba.get_num_threads() if lv.parallel else 1
         for n in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0)  # the first from e = 0: no fill needed
+            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0, lv.ptr, lv.runs)  # the first from e = 0: no fill
         r = self._r[k]
-        residual(e, f, cx, cy, lv.diag, r)
+        residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs)
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
-        nxt.kernels[2](r, fc, nxt.free, lv.inv_w, lv.links)
+        nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs)
         ec = self._cycle(k + 1, fc)
-        prolong(ec, e, lv.free, lv.inv_w, lv.links)
+        prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs)
         for _ in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks, False)
+            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks, False, lv.ptr, lv.runs)
         return e
 
     def apply(self, r: np.ndarray) -> np.ndarray:
@@ -593,11 +635,16 @@ class MultigridPreconditioner:
         return self._cycle(0, r)
 
     def residual(self, e: np.ndarray, f: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``f - A_ff e`` on the finest level (e zero on fixed cells)."""
+        """``f - A_ff e`` on the free cells of the finest level (``out`` is left as it is on fixed cells)."""
         lv = self.levels[0]
         kernels = lv.kernels
-        kernels[1](e, f, kernels[4], kernels[5], lv.diag, out)
+        kernels[1](e, f, kernels[4], kernels[5], lv.diag, out, lv.ptr, lv.runs)
         return out
+
+    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
+        """sum a b over the free cells of the finest level."""
+        lv = self.levels[0]
+        return _DOT[int(lv.parallel)](a, b, lv.ptr, lv.runs)
 
 
 @dataclass(frozen=True)
@@ -630,31 +677,33 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``)."""
     t0 = time.perf_counter()
     mg = MultigridPreconditioner(problem)
-    k = int(problem.fixed.size >= PARALLEL_CELLS)
+    lv = mg.levels[0]
+    k = int(lv.parallel)
+    runs = (lv.ptr, lv.runs)
     _step, _dot, _xpby = _STEP[k], _DOT[k], _XPBY[k]
-    free = mg.levels[0].free.astype(bool)
+    free = lv.free.astype(bool)
     b = _load(problem, mg)
-    b_norm = float(np.sqrt(_dot(b, b))) or 1.0
+    b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
     x = np.where(free, x0, 0.0) if x0 is not None else np.zeros_like(b)
-    r = mg.residual(x, b, np.empty_like(b))
+    r = mg.residual(x, b, np.zeros_like(b))  # every vector is 0 on fixed cells: the kernels visit only free ones
     z = mg.apply(r)
     p = z.copy()
-    q = np.empty_like(b)
+    q = np.zeros_like(b)
     zero = np.zeros_like(b)
-    rz = _dot(r, z)
-    res = float(np.sqrt(_dot(r, r))) / b_norm
+    rz = _dot(r, z, *runs)
+    res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
     it = 0
     while res > tol and it < max_iter:
         mg.residual(p, zero, q)  # q = -A p
-        alpha = -rz / _dot(p, q)
-        res = float(np.sqrt(_step(x, r, p, q, alpha))) / b_norm
+        alpha = -rz / _dot(p, q, *runs)
+        res = float(np.sqrt(_step(x, r, p, q, alpha, *runs))) / b_norm
         it += 1
         if res <= tol:
             break
         z = mg.apply(r)
-        rz_new = _dot(r, z)
-        _xpby(p, z, rz_new / rz)
+        rz_new = _dot(r, z, *runs)
+        _xpby(p, z, rz_new / rz, *runs)
         rz = rz_new
     mg.residual(x, b, q)
-    true = float(np.sqrt(_dot(q, q))) / b_norm
+    true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
     return np.where(free, x, problem.initial()), SolveInfo(it, true, time.perf_counter() - t0)
