@@ -662,7 +662,7 @@ class SolveInfo:
 def _load(problem: GridProblem, mg: MultigridPreconditioner) -> np.ndarray:
     """b of ``A_ff u_f = b``: couplings of free cells to fixed values and to the edge ghosts."""
     u0 = problem.initial()
-    b = mg.residual(u0, np.zeros_like(u0), np.zeros_like(u0))  # the stencil reads fixed neighbours' values
+    b = mg.residual(u0, np.zeros(u0.shape), np.zeros(u0.shape))  # the stencil reads fixed neighbours' values
     g = problem.edge_values()
     b[:, 0] += problem.cx[:, 0] * g["left"]
     b[:, -1] += problem.cx[:, -1] * g["right"]
@@ -684,12 +684,12 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     free = lv.free.astype(bool)
     b = _load(problem, mg)
     b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
-    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros_like(b)
-    r = mg.residual(x, b, np.zeros_like(b))  # every vector is 0 on fixed cells: the kernels visit only free ones
+    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros(b.shape)
+    r = mg.residual(x, b, np.zeros(b.shape))  # every vector is 0 on fixed cells: the kernels visit only free ones
     z = mg.apply(r)
     p = z.copy()
-    q = np.zeros_like(b)
-    zero = np.zeros_like(b)
+    q = np.zeros(b.shape)
+    zero = np.zeros(b.shape)  # read only: calloc pages, never touched
     rz = _dot(r, z, *runs)
     res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
     it = 0

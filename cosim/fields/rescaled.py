@@ -17,9 +17,10 @@ below that its guidance is flat.  Rescaling per sub-domain resolves all of it:
    By the maximum principle the truncated W~ <= W, and W - W~ is bounded by the true W
    on the cut, which in a maze has decayed by many orders; a cell is accepted only where
    W~ >= ``CUT_MARGIN`` x the largest W~ next to the cut as well, so the cut's error
-   stays below ~1/CUT_MARGIN relative.  ``depth`` adapts (2.5 x the depth accepted in
-   the last stage, doubled when a band is accepted through), so the total work is a few
-   full solves however long the maze.
+   stays below ~1/CUT_MARGIN relative.  ``depth`` adapts (``BAND_FACTOR`` x the depth accepted in
+   the last stage -- for the first, whole-grid stage, the steps from the target -- doubled
+   when a band is accepted through), so the total work is a few full solves however long the
+   maze, and an open map whose U decays slowly needs no band at all.
 
 Why this is the harmonic field: each stage solves the discrete Laplace equation of the
 full problem restricted to Omega_k with the exact interface condition (the values of its
@@ -51,6 +52,7 @@ log = logging.getLogger(__name__)
 
 CUT_MARGIN = 1e6  # accept cells at least this far above the truncated solution next to the band's cut
 MIN_DEPTH = 32  # smallest band depth (cells)
+BAND_FACTOR = 1.8  # band depth over the depth the last stage accepted (a stage accepts ~10 orders, the cut needs 6 more)
 ACCEPT_MARGIN = 1e4  # accept cells at least this far above the level a solve resolves (relative error <= 1e-4)
 DIRECT_FLOOR = 1e-250  # a direct solve is componentwise accurate down to underflow; accept above this
 MAX_STAGES = 10_000
@@ -173,7 +175,10 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
     log_u = np.full(problem.shape, -np.inf)
     known = problem.fixed & (problem.values > 0)
     log_u[known] = np.log(problem.values[known])
-    pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, None)]
+    free = ~problem.fixed
+    # steps from the sink of the first (whole-grid) stage: how deep it reaches sets the next band's depth
+    first = _steps(free, free & _dilate4(known), free.size)
+    pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
     stages = solves = iterations = 0
     worst = 0.0
     depth = MIN_DEPTH
@@ -207,7 +212,8 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
             if pc.dist is not None and ok.any():
                 reached = max(reached, int(pc.dist[ok].max()))
         todo = ~problem.fixed & ~np.isfinite(log_u)
-        depth = max(MIN_DEPTH, int(2.5 * reached), 2 * depth if through else 0)
+        depth = max(MIN_DEPTH, int(BAND_FACTOR * reached), 2 * depth if through else 0)
+        log.debug("rescaled solve: stage %d reached %d steps, next depth %d", stages, reached, depth)
         pieces = []
         if todo.any():
             labels, _ = ndimage.label(todo)
