@@ -227,22 +227,6 @@ def _xpby_py(p, z, beta, ptr, runs):  # pragma: no cover - compiled
                 p[i, j] = z[i, j] + beta * p[i, j]
 
 
-@numba.njit(inline="always", cache=True)
-def _linked(cxc, cyc, ic0, jc0, ic, jc):  # pragma: no cover - compiled
-    """Whether coarse cell (ic, jc) may interpolate into the fine cells of coarse cell (ic0, jc0): itself,
-    or a neighbour across a coarse face that conducts (for a diagonal one, along either two-face path).
-    Interpolating across a no-flux face (a maze wall inside the coarse cells) would mix corridors whose
-    values have nothing in common."""
-    if ic == ic0 and jc == jc0:
-        return True
-    if ic == ic0:
-        return cxc[ic0, max(jc0, jc)] > 0.0
-    if jc == jc0:
-        return cyc[max(ic0, ic), jc0] > 0.0
-    return ((cxc[ic0, max(jc0, jc)] > 0.0 and cyc[max(ic0, ic), jc] > 0.0)
-            or (cyc[max(ic0, ic), jc0] > 0.0 and cxc[ic, max(jc0, jc)] > 0.0))
-
-
 def _restrict_py(r, rc, inv_w, links, ptrc, runsc):  # pragma: no cover - compiled
     """Transpose of the prolongation on the free coarse cells (``ptrc``, ``runsc``): each gathers the
     4 x 4 fine cells around it with bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
@@ -308,28 +292,37 @@ def _prolong_add_py(ec, e, inv_w, links, ptr, runs):  # pragma: no cover - compi
 @numba.njit(cache=True)
 def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cover - compiled
     """Per fine cell: which coarse neighbours it interpolates from besides its own coarse cell (``links``
-    bits 1: the x neighbour, 2: the y neighbour, 4: the diagonal one; in range and linked, see
-    :func:`_linked`), and 1 / (sum of the bilinear weights of those that are active)."""
+    bits 1: the x neighbour, 2: the y neighbour, 4: the diagonal one), and 1 / (sum of the bilinear
+    weights of those that are active).  A neighbour is linked when the coarse face between it and the
+    own coarse cell conducts (a diagonal one: along either two-face path): interpolating across a
+    no-flux face (a maze wall inside the coarse cells) would mix corridors whose values have nothing
+    in common."""
     ny, nx = inv_w.shape
     nyc, nxc = active_c.shape
     for i in range(ny):
         ic = i // 2
         ic2 = ic - 1 if i % 2 == 0 else ic + 1
+        yin = 0 <= ic2 < nyc
+        iy = max(ic, ic2)  # the coarse y face between rows ic and ic2
         for j in range(nx):
             jc = j // 2
             jc2 = jc - 1 if j % 2 == 0 else jc + 1
-            fl = 0
+            xin = 0 <= jc2 < nxc
+            jx = max(jc, jc2)
+            lx = xin and cxc[ic, jx] > 0.0
+            ly = yin and cyc[iy, jc] > 0.0
+            ld = xin and yin and ((lx and cyc[iy, jc2] > 0.0) or (ly and cxc[ic2, jx] > 0.0))
             s = 0.5625 * active_c[ic, jc]
-            if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic, jc2):
+            fl = 0
+            if lx:
                 s += 0.1875 * active_c[ic, jc2]
                 fl |= 1
-            if 0 <= ic2 < nyc:
-                if _linked(cxc, cyc, ic, jc, ic2, jc):
-                    s += 0.1875 * active_c[ic2, jc]
-                    fl |= 2
-                if 0 <= jc2 < nxc and _linked(cxc, cyc, ic, jc, ic2, jc2):
-                    s += 0.0625 * active_c[ic2, jc2]
-                    fl |= 4
+            if ly:
+                s += 0.1875 * active_c[ic2, jc]
+                fl |= 2
+            if ld:
+                s += 0.0625 * active_c[ic2, jc2]
+                fl |= 4
             inv_w[i, j] = 1.0 / s if s > 0 else 0.0
             links[i, j] = fl
 
@@ -348,6 +341,29 @@ _SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_
     _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py,
                            _sweep_u_py, _residual_u_py))
 PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
+
+
+def _fused(sweep, residual, restrict, prolong):
+    """(down, up): one level's half V-cycles in one compiled call each (serial levels; on small grids
+    the calls, not the arithmetic, cost the time): ``smoothing`` sweeps from e = 0, the residual and its
+    restriction; the prolongation and ``smoothing`` sweeps back."""
+    @numba.njit(cache=True)
+    def down(e, f, cx, cy, inv_diag, diag, r, rc, inv_w, links, ptr, runs, ptrc, runsc, smoothing):  # pragma: no cover
+        for n in range(smoothing):
+            sweep(e, f, cx, cy, inv_diag, 0, 1, n == 0, ptr, runs)
+        residual(e, f, cx, cy, diag, r, ptr, runs)
+        restrict(r, rc, inv_w, links, ptrc, runsc)
+
+    @numba.njit(cache=True)
+    def up(ec, e, f, cx, cy, inv_diag, inv_w, links, ptr, runs, smoothing):  # pragma: no cover
+        prolong(ec, e, inv_w, links, ptr, runs)
+        for _ in range(smoothing):
+            sweep(e, f, cx, cy, inv_diag, 1, 1, False, ptr, runs)
+    return down, up
+
+
+_DOWN, _UP = _fused(_SWEEP[0], _RESIDUAL[0], _RESTRICT[0], _PROLONG[0])
+_DOWN_U, _UP_U = _fused(_SWEEP_U[0], _RESIDUAL_U[0], _RESTRICT[0], _PROLONG[0])
 
 
 @dataclass
@@ -616,13 +632,19 @@ class MultigridPreconditioner:
                 else self._coarse_pinv @ rhs
             return e
         sweep, residual, _, prolong, cx, cy = lv.kernels
+        nxt = self.levels[k + 1]
+        fc = self._f[k + 1]
+        if not lv.parallel:  # the fused serial half-cycles: two calls instead of 2 smoothing + 3
+            down, up = (_DOWN_U, _UP_U) if lv.uniform is not None else (_DOWN, _UP)
+            down(e, f, cx, cy, lv.inv_diag, lv.diag, self._r[k], fc, lv.inv_w, lv.links, lv.ptr, lv.runs, nxt.ptr,
+                 nxt.runs, self.smoothing)
+            up(self._cycle(k + 1, fc), e, f, cx, cy, lv.inv_diag, lv.inv_w, lv.links, lv.ptr, lv.runs, self.smoothing)
+            return e
         chunks = numba.get_num_threads() if lv.parallel else 1
         for n in range(self.smoothing):
             sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0, lv.ptr, lv.runs)  # the first from e = 0: no fill
         r = self._r[k]
         residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs)
-        nxt = self.levels[k + 1]
-        fc = self._f[k + 1]
         nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs)
         ec = self._cycle(k + 1, fc)
         prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs)
