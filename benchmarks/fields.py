@@ -82,7 +82,8 @@ def clutter(seed: int = 7, count: int = 120) -> list[dict]:
     return out
 
 
-def workspace(kind: str, n: int) -> Workspace:
+def workspace_spec(kind: str, n: int) -> dict:
+    """The workspace section of the benchmark map ``kind`` (maze, cluttered, open) at n x n cells."""
     if kind == "maze":
         spec = dict(extent=[0, 49, 0, 49], resolution=49.0 / n, start=[46.5, 46.5], target=[2.5, 2.5],
                     map={"file": str(ROOT / "studies/fields/maze.png"), "extent": [0, 49, 0, 49], "kind": "occupancy"})
@@ -90,7 +91,11 @@ def workspace(kind: str, n: int) -> Workspace:
         spec = dict(extent=[0, 1, 0, 1], resolution=1.0 / n, start=[0.1, 0.1], target=[0.9, 0.9], obstacles=clutter())
     else:
         spec = dict(extent=[0, 1, 0, 1], resolution=1.0 / n, start=[0.2, 0.2], target=[0.8, 0.8], obstacles=circles())
-    return Workspace(WorkspaceSpec(**spec), source=f"{kind}{n}")
+    return spec
+
+
+def workspace(kind: str, n: int) -> Workspace:
+    return Workspace(WorkspaceSpec(**workspace_spec(kind, n)), source=f"{kind}{n}")
 
 
 def best(fn, repeats: int) -> tuple[float, object]:
@@ -152,15 +157,36 @@ def _status(key: str) -> int | None:
     return None
 
 
-def one_solve(kind: str, n: int) -> dict:
+def _field_command(kind: str, n: int):
+    """What ``cosim field`` does with the map: load and solve the field, write V.npy, the gradient path and
+    the plot (into a temporary folder); returns the solution."""
+    import contextlib
+    import io
+
+    from cosim.fields.block import load_field
+    from cosim.fields.command import _solve_and_write
+
+    field = load_field({"name": f"{kind}{n}", "workspace": workspace_spec(kind, n),
+                        "solver": {"method": "dirichlet", "backend": "multigrid"}})
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
+        _solve_and_write(field, pathlib.Path(tmp), no_plot=False)
+    return field.solution
+
+
+def one_solve(kind: str, n: int, command: bool = False) -> dict:
     """One Dirichlet solve in this process (run in a fresh subprocess by :func:`measured`): seconds, the
     resident memory before the solve (interpreter, libraries, workspace) and the peak during it (Linux:
-    the peak is reset just before the solve, so compiling or loading the kernels does not count)."""
+    the peak is reset just before the solve, so compiling or loading the kernels does not count).
+    ``command``: all that ``cosim field`` does (solve, gradient path, V.npy and the plot), from the
+    workspace on; "before" is then the interpreter and the libraries, warmed on a small maze."""
     import resource
 
     ensure_compiled()
     numba.set_num_threads(2)
-    solve(workspace("maze", 98), SolverSpec(backend="multigrid"))  # warm: every kernel loaded
+    if command:
+        _field_command("maze", 98)  # warm: every kernel and matplotlib loaded
+    else:
+        solve(workspace("maze", 98), SolverSpec(backend="multigrid"))  # warm: every kernel loaded
     ws = workspace(kind, n)
     try:
         with open("/proc/self/clear_refs", "w") as f:
@@ -169,7 +195,7 @@ def one_solve(kind: str, n: int) -> dict:
     except OSError:
         before = None
     t0 = time.perf_counter()
-    sol = solve(ws, SolverSpec(backend="multigrid"))
+    sol = _field_command(kind, n) if command else solve(ws, SolverSpec(backend="multigrid"))
     t = time.perf_counter() - t0
     peak = _status("VmHWM") if before is not None else None
     if peak is None:  # no /proc: the process's high-water mark (may include the kernels' compilation)
@@ -179,17 +205,17 @@ def one_solve(kind: str, n: int) -> dict:
             "flat": int((~np.isfinite(sol.log_u[free])).sum()), "note": sol.info.note}
 
 
-def measured(kind: str, n: int) -> dict:
+def measured(kind: str, n: int, command: bool = False) -> dict:
     """:func:`one_solve` in a fresh process (the peak memory of that solve alone)."""
     import json
     import subprocess
     import sys
 
-    # the workspace check budgets 600 B per cell (cosim.limits), 9.4 GiB at 4096^2; this solver measures ~250:
-    # allow 16 GiB unless set, and report the measured peak against the 8 GB target
+    # the workspace check budgets cosim.limits.BYTES_PER_CELL (5 GiB at 4096^2), over a quarter of the
+    # available memory on a smaller machine: allow 16 GiB unless set, and report the measured peak
     env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(16 << 30))}
-    out = subprocess.run([sys.executable, __file__, "--one", kind, str(n)], capture_output=True, text=True, env=env,
-                         check=True)
+    out = subprocess.run([sys.executable, __file__, "--one", kind, str(n)] + ["command"] * command,
+                         capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -271,12 +297,12 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--cost", type=int, nargs="*", default=None, help="grid sizes of the cost table")
     ap.add_argument("--plot", help="write the cost log-log plot here")
-    ap.add_argument("--one", nargs=2, metavar=("KIND", "N"), help=argparse.SUPPRESS)  # one solve (subprocess)
+    ap.add_argument("--one", nargs="+", metavar="KIND N [command]", help=argparse.SUPPRESS)  # one solve (subprocess)
     args = ap.parse_args()
     if args.one:
         import json
 
-        print(json.dumps(one_solve(args.one[0], int(args.one[1]))))
+        print(json.dumps(one_solve(args.one[0], int(args.one[1]), command=args.one[2:] == ["command"])))
         return
     t0 = time.perf_counter()
     compile_s = ensure_compiled()
