@@ -116,6 +116,7 @@ class _Piece:
     log_s: float
     near_cut: np.ndarray | None  # band cells next to the cut (None: the band is the whole region)
     dist: np.ndarray | None  # steps from the interface
+    x0: np.ndarray | None = None  # initial guess: the last stage's unaccepted but resolved W, rescaled
 
 
 def _grow(box: tuple[slice, slice], shape: tuple[int, int], mask: np.ndarray | None = None) -> tuple[slice, slice]:
@@ -128,9 +129,9 @@ def _grow(box: tuple[slice, slice], shape: tuple[int, int], mask: np.ndarray | N
 
 
 def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, box: tuple[slice, slice],
-           depth: int) -> _Piece:
+           depth: int, guess: np.ndarray) -> _Piece:
     """The band of component ``k`` within ``depth`` steps of its interface, cropped, with Dirichlet data
-    from ``log_u`` on the interface and 0 on the cut."""
+    from ``log_u`` on the interface and 0 on the cut, and an initial guess from ``guess`` (log U)."""
     ny, nx = problem.shape
     rs, cs = _grow(box, (ny, nx))
     mask = labels[rs, cs] == k
@@ -159,17 +160,22 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
              "top": g["top"][cs] * scale if rs.stop == ny else np.zeros(cs.stop - cs.start)}
     local = GridProblem(problem.cx[rs, cs.start:cs.stop + 1], problem.cy[rs.start:rs.stop + 1, cs], ~band,
                         values, np.zeros(band.shape, bool), ghost)
-    return _Piece(local, (rs, cs), log_s, near_cut, dist)
+    g0 = guess[rs, cs]
+    x0 = np.exp(np.where(band, g0, -np.inf) - log_s) if np.isfinite(g0[band]).any() else None
+    return _Piece(local, (rs, cs), log_s, near_cut, dist, x0)
 
 
-SolveFn = Callable[[GridProblem], tuple[np.ndarray, object, float]]  # -> (u, info, resolved level)
+SolveFn = Callable[[GridProblem, "np.ndarray | None"], tuple[np.ndarray, object, float]]  # -> (u, info, resolved level)
+GUESS_MARGIN = 10.0  # unaccepted cells at least this far above the resolved level seed the next stage's initial guess
 
 
 def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray, StageInfo]:
     """log U (-inf on walls) of a Dirichlet-type ``problem`` by rescaled sub-domain solves.
 
-    ``solve_piece(p)`` returns ``(u, info, floor)``: the solution of ``p``, its SolveInfo and the
-    level of u below which it is not resolved (0 for a direct solve).
+    ``solve_piece(p, x0)`` returns ``(u, info, floor)``: the solution of ``p`` (an iterative solver
+    starting from ``x0``, None or an array), its SolveInfo and the level of u below which it is not
+    resolved (0 for a direct solve).  A stage's band overlaps the last one's unaccepted part, whose
+    resolved values start the next solve closer to its answer (fewer iterations, same tolerance).
     """
     t0 = time.perf_counter()
     log_u = np.full(problem.shape, -np.inf)
@@ -179,6 +185,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
     # steps from the sink of the first (whole-grid) stage: how deep it reaches sets the next band's depth
     first = _steps(free, free & _dilate4(known), free.size)
     pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
+    guess = np.full(problem.shape, -np.inf)  # log U of resolved but unaccepted cells: the next initial guess
     stages = solves = iterations = 0
     worst = 0.0
     depth = MIN_DEPTH
@@ -189,7 +196,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
             raise FieldError(f"rescaled solve: no progress after {MAX_STAGES} stages")
         reached, through = 0, False
         for pc in pieces:
-            u, info, floor = solve_piece(pc.problem)
+            u, info, floor = solve_piece(pc.problem, pc.x0)
             solves += 1
             iterations += info.iterations
             worst = max(worst, info.residual)
@@ -208,6 +215,8 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
                     raise FieldError("rescaled solve: a sub-domain solve returned no positive U")
             sub = log_u[pc.box]
             sub[ok] = pc.log_s + np.log(u[ok])
+            seed = free & ~ok & (u > GUESS_MARGIN * floor)
+            guess[pc.box][seed] = pc.log_s + np.log(u[seed])
             through |= cut_limited
             if pc.dist is not None and ok.any():
                 reached = max(reached, int(pc.dist[ok].max()))
@@ -218,7 +227,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
         if todo.any():
             labels, _ = ndimage.label(todo)
             for k, sl in enumerate(ndimage.find_objects(labels), start=1):
-                pieces.append(_piece(problem, log_u, labels, k, sl, depth))
+                pieces.append(_piece(problem, log_u, labels, k, sl, depth, guess))
             elapsed = time.perf_counter() - t0
             (log.info if elapsed > PROGRESS_AFTER else log.debug)(
                 "rescaled solve: stage %d done after %.1f s, %d of %d free cells left in %d sub-domains",

@@ -189,12 +189,12 @@ def piece_solver(backend: str, tol: float):
     """
     tol = min(tol, PIECE_TOL)
 
-    def solve_piece(p: GridProblem):
+    def solve_piece(p: GridProblem, x0: np.ndarray | None = None):
         n = int((~p.fixed).sum())
         if backend == "direct" or n <= PIECE_DIRECT or (backend == "auto" and n <= DIRECT_LIMIT):
             u, info = solve_linear(p, "direct", tol)
             return u, info, 0.0
-        u, info = solve_multigrid(p, tol=tol)
+        u, info = solve_multigrid(p, tol=tol, x0=x0)
         return u, info, resolved_level(tol)
     return solve_piece
 
