@@ -16,7 +16,8 @@ Times are the best of ``--repeats`` (noisy shared machine); memory is the peak r
 fresh process that builds the workspace and solves it once (interpreter and libraries included, 0.4 GB).
 
 Usage: python benchmarks/fields.py [--smoke] [--cost 256 512 1024 2048 4096] [--plot cost.png]
-(the cost table sets COSIM_MAX_MEMORY = 16 GiB unless set: the 600 B/cell budget estimate of 4096^2 is over the default)
+(the cost table sets COSIM_MAX_MEMORY = 16 GiB unless set: the budget estimate of 4096^2, 5 GiB, is over the default
+quarter of the available memory on machines with less than 20 GiB free)
 """
 
 from __future__ import annotations
@@ -312,7 +313,7 @@ def main() -> None:
     maze_n, clutter_n = (98, 128) if args.smoke else (980, 2048)
     case("maze", maze_n, "dirichlet", reps, lines)
     case("maze", maze_n, "neumann", reps, lines)
-    case("cluttered", clutter_n, "dirichlet", 1, lines, memory=True)
+    case("cluttered", clutter_n, "dirichlet", min(reps, 2), lines, memory=True)  # best of 2 (the first touches fresh memory)
     case("open", 128 if args.smoke else 1024, "dirichlet", reps, lines)
 
     # the paper's 50x50 figure (FPGA: 100 us): ours, best of many, beside spsolve on the same system
