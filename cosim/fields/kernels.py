@@ -25,8 +25,7 @@ def _dispatchers() -> list:
     from . import multigrid, rescaled
 
     out = [rescaled._steps, multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks,
-           multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs,
-           multigrid._DOWN, multigrid._UP, multigrid._DOWN_U, multigrid._UP_U]
+           multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs]
     for pair in (multigrid._SWEEP, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
                  multigrid._DOT, multigrid._XPBY, multigrid._SWEEP_U, multigrid._RESIDUAL_U):
         out += list(pair)

@@ -343,28 +343,6 @@ _SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_
 PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
 
 
-def _fused(sweep, residual, restrict, prolong):
-    """(down, up): one level's half V-cycles in one compiled call each (serial levels; on small grids
-    the calls, not the arithmetic, cost the time): ``smoothing`` sweeps from e = 0, the residual and its
-    restriction; the prolongation and ``smoothing`` sweeps back."""
-    @numba.njit(cache=True)
-    def down(e, f, cx, cy, inv_diag, diag, r, rc, inv_w, links, ptr, runs, ptrc, runsc, smoothing):  # pragma: no cover
-        for n in range(smoothing):
-            sweep(e, f, cx, cy, inv_diag, 0, 1, n == 0, ptr, runs)
-        residual(e, f, cx, cy, diag, r, ptr, runs)
-        restrict(r, rc, inv_w, links, ptrc, runsc)
-
-    @numba.njit(cache=True)
-    def up(ec, e, f, cx, cy, inv_diag, inv_w, links, ptr, runs, smoothing):  # pragma: no cover
-        prolong(ec, e, inv_w, links, ptr, runs)
-        for _ in range(smoothing):
-            sweep(e, f, cx, cy, inv_diag, 1, 1, False, ptr, runs)
-    return down, up
-
-
-_DOWN, _UP = _fused(_SWEEP[0], _RESIDUAL[0], _RESTRICT[0], _PROLONG[0])
-_DOWN_U, _UP_U = _fused(_SWEEP_U[0], _RESIDUAL_U[0], _RESTRICT[0], _PROLONG[0])
-
 
 @dataclass
 class _Level:
@@ -634,12 +612,6 @@ class MultigridPreconditioner:
         sweep, residual, _, prolong, cx, cy = lv.kernels
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
-        if not lv.parallel:  # the fused serial half-cycles: two calls instead of 2 smoothing + 3
-            down, up = (_DOWN_U, _UP_U) if lv.uniform is not None else (_DOWN, _UP)
-            down(e, f, cx, cy, lv.inv_diag, lv.diag, self._r[k], fc, lv.inv_w, lv.links, lv.ptr, lv.runs, nxt.ptr,
-                 nxt.runs, self.smoothing)
-            up(self._cycle(k + 1, fc), e, f, cx, cy, lv.inv_diag, lv.inv_w, lv.links, lv.ptr, lv.runs, self.smoothing)
-            return e
         chunks = numba.get_num_threads() if lv.parallel else 1
         for n in range(self.smoothing):
             sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0, lv.ptr, lv.runs)  # the first from e = 0: no fill
