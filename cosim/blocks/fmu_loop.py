@@ -15,9 +15,10 @@ over [t, t + h], native step with inputs held.
 
 Applies when every non-native block is an :class:`FMUBlock` (model exchange: integrated with
 RK4) whose outputs are scalar Real (Float64), Integer (Int32) or Boolean, whose connected inputs
-are scalar Real, whose outputs with feedthrough from a connected input feed no native block and
-close no algebraic loop (they may feed other FMUs: each row sets an FMU's inputs after the FMUs
-whose feedthrough outputs it reads), no native block draws samples, and the system has no external inputs
+are scalar Real, whose outputs with feedthrough from a connected input close no algebraic loop
+(they may feed other FMUs and native blocks: each row sets an FMU's inputs after the FMUs whose
+feedthrough outputs it reads, and evaluates the native blocks again once the FMU outputs they read
+are in), no native block draws samples, and the system has no external inputs
 (:func:`fmu_loop_unsupported` says why not otherwise).
 """
 
@@ -130,7 +131,7 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
              const int *u_src, int nc, double *carry, const double *p, double *rows, int *fail_fmu,
              int *fail_fn, int *fail_status, double *fail_time, int *sched_cur, const int *sched_end,
              const double *sched_t, const int *sched_n, const int *sched_off, const unsigned *sched_vr,
-             const double *sched_v, const int *order, volatile int *mon) {
+             const double *sched_v, int norder, const int *order, const int *u_late, volatile int *mon) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
     STEP_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const casadi_real *arg[sz_arg > 6 ? sz_arg : 6];
@@ -160,12 +161,20 @@ int fmu_loop(int n, double t0, double h, int nf, const int *version, void **comp
         t = t0 + k * h;
         mon[4] = k;
         for (int f = 0; f < nf; f++) GET_ALL(f, n_pre, vr, y, k)
-        for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
+        /* the native blocks; inputs from FMU feedthrough outputs (u_late) are not read yet: the outputs
+         * that depend on them are evaluated again at the order's entry nf (and only those FMUs that
+         * read none of them come before it) */
+        for (int j = 0; j < nu; j++) u[j] = u_late[j] ? 0.0 : row[u_src[j]];
         arg[0] = carry; arg[1] = &t; arg[2] = u; arg[3] = 0; arg[4] = 0; arg[5] = p;
         res[0] = carry_next; res[1] = row + npre + npost;
         STEP(arg, res, iw, w, mem);
-        for (int oi = 0; oi < nf; oi++) {  /* in ``order``: an FMU's inputs after the FMUs whose */
-            int f = order[oi];               /* feedthrough outputs they read */
+        for (int oi = 0; oi < norder; oi++) {  /* in ``order``: an FMU's inputs after the FMUs whose */
+            int f = order[oi];                   /* feedthrough outputs they read */
+            if (f == nf) {  /* the native blocks again, with every input */
+                for (int j = 0; j < nu; j++) u[j] = row[u_src[j]];
+                STEP(arg, res, iw, w, mem);
+                continue;
+            }
             for (int j = in_off[f]; j < in_off[f + 1]; j++) in_val[j] = row[in_src[j]];
             for (int j = din_off[f]; j < din_off[f + 1]; j++) din_val[j] = row[din_src[j]];
             const unsigned *ivr = in_vr + in_off[f], *dvr = din_vr + din_off[f];
@@ -290,11 +299,6 @@ def fmu_loop_unsupported(system: Any) -> str | None:
             return (f"model-exchange FMU block {b.name!r} integrates with {b.integrator!r} "
                     "(the compiled loop integrates with RK4)")
         used = {o for (blk, o) in system.sources.values() if blk == b.name}
-        native_used = {o for (dst, _), (blk, o) in system.sources.items() if blk == b.name and system.blocks[dst].is_native}
-        fed = sorted(_fed(system, b) & native_used)
-        if fed:
-            return (f"FMU block {b.name!r} has direct-feedthrough output(s) {', '.join(fed)} connected to native "
-                    "blocks (the compiled loop evaluates the native blocks before the FMUs' feedthrough outputs)")
         if any(o not in b.variables or b.variables[o].type not in _OUTPUT_TYPES for o in b.outputs):
             return f"FMU block {b.name!r} has outputs other than scalar Real (Float64), Integer (Int32) and Boolean ones"
         if any(i not in b.variables or b.variables[i].type not in ("Real", "Float64")
@@ -313,21 +317,50 @@ def fmu_loop_unsupported(system: Any) -> str | None:
 
 
 def _row_order(system: Any, fmus: list[FMUBlock]) -> list[int] | None:
-    """The FMUs' order within a row: each after those whose feedthrough outputs its inputs read (None
-    when that is circular); among free choices, the system's order."""
+    """The order within a row of the FMUs (their index) and, as ``len(fmus)``, the native blocks'
+    second evaluation (present when a native input reads an FMU's feedthrough output): each FMU after
+    the FMUs whose feedthrough outputs it reads and, if it reads a native output depending on such an
+    input, after that evaluation. None when the constraints are circular (an algebraic loop)."""
+    nf = len(fmus)
     index = {b.name: f for f, b in enumerate(fmus)}
     fed = {b.name: _fed(system, b) for b in fmus}
-    after: dict[int, set[int]] = {f: set() for f in range(len(fmus))}
+    late_inputs = {d for d, (src, out) in system.sources.items()
+                   if system.blocks[d[0]].is_native and src in index and out in fed[src]}
+    late_outputs = _native_outputs_depending_on(system, late_inputs)
+    after: dict[int, set[int]] = {f: set() for f in range(nf + 1 if late_inputs else nf)}
     for (dst, _), (src, out) in system.sources.items():
-        if dst in index and src in index and out in fed[src]:
-            after[index[dst]].add(index[src])
+        if src in index and out in fed[src]:
+            if dst in index:
+                after[index[dst]].add(index[src])
+            elif late_inputs:
+                after[nf].add(index[src])
+        elif dst in index and (src, out) in late_outputs:
+            after[index[dst]].add(nf)
     order: list[int] = []
-    while len(order) < len(fmus):
-        ready = [f for f in range(len(fmus)) if f not in order and after[f] <= set(order)]
+    while len(order) < len(after):
+        ready = [f for f in sorted(after) if f not in order and after[f] <= set(order)]
         if not ready:
             return None
         order.append(ready[0])
     return order
+
+
+def _native_outputs_depending_on(system: Any, inputs: set[tuple[str, str]]) -> set[tuple[str, str]]:
+    """Native (block, output) ports that depend directly, through native blocks' feedthrough and
+    native-to-native connections, on the native (block, input) ports ``inputs``."""
+    reached: set[tuple[str, str]] = set()
+    todo = list(inputs)
+    seen = set(todo)
+    while todo:
+        block, port = todo.pop()
+        for out, deps in system.blocks[block].feedthrough.items():
+            if port in deps and (block, out) not in reached:
+                reached.add((block, out))
+                for (dst, dport), src in system.sources.items():
+                    if src == (block, out) and system.blocks[dst].is_native and (dst, dport) not in seen:
+                        seen.add((dst, dport))
+                        todo.append((dst, dport))
+    return reached
 
 
 class LoopCompileError(RuntimeError):
@@ -400,6 +433,9 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
         return _ints([index[".".join(system.sources[(b.name, i)])] for b, g in zip(fmus, names) for i in g])
 
     u_src = [index[".".join(system.sources[tuple(e.split(".", 1))])] for e in sub.inputs]
+    row_order = _row_order(system, fmus)
+    posts = {f"{b.name}.{o}" for b, fed in zip(fmus, fed_outputs) for o in fed}
+    u_late = [int(".".join(system.sources[tuple(e.split(".", 1))]) in posts) for e in sub.inputs]
 
     def vrs(groups: list[list[str]], blocks: list[FMUBlock] = fmus) -> tuple[Any, Any]:
         return (_ints([len(g) for g in groups]),
@@ -444,7 +480,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
             c_int(len(u_src)), _ints(u_src), c_int(len(carry)),
             carry.ctypes.data_as(dbl), np.ascontiguousarray(step.sym.p0, dtype=float).ctypes.data_as(dbl),
             rows.ctypes.data_as(dbl), *[ctypes.byref(f) for f in fail], ctypes.byref(fail_time), *_schedules(fmus),
-            _ints(_row_order(system, fmus)), mon.ctypes.data_as(POINTER(c_int)))
+            c_int(len(row_order)), _ints(row_order), _ints(u_late), mon.ctypes.data_as(POINTER(c_int)))
         for r in runs:
             if r.me is not None:
                 r.me.pull()
@@ -524,8 +560,9 @@ def _result(system: Any, cols: list[str], rows: np.ndarray, settings: Any, messa
     ``failure`` (an FMI call that failed after the last row) is the stop reason otherwise; ``ended``:
     ``(block, time)`` of an FMU that ended the simulation (its last row is at that time); ``error``: the
     FMUError behind ``failure`` (``Result.failure`` when it is the stop reason)."""
-    order = list(system.outputs) + [c for c in cols if c not in system.outputs]
-    frame = pd.DataFrame(rows, columns=cols)[order]
+    order = list(system.outputs) + [c for c in dict.fromkeys(cols) if c not in system.outputs]
+    frame = pd.DataFrame(rows, columns=cols)
+    frame = frame.loc[:, ~frame.columns.duplicated()][order]  # a native state that is also an output: once
     times = settings.start_time + np.arange(len(frame)) * settings.step
     if ended is not None:
         times[-1] = ended[1]

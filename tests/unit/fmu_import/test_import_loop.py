@@ -131,14 +131,39 @@ def test_a_feedthrough_chain_of_fmus_runs_in_the_loop_as_in_python(fmus):
     assert np.ptp(theta) > 0.1  # the chain drives the robot
 
 
+def test_fmu_feedthrough_into_native_blocks_runs_in_the_loop_as_in_python(fmus):
+    """FMU -> native -> FMU through feedthrough (robot -> first -> gain -> second -> robot): the native
+    blocks are evaluated again once the FMU outputs they read are in, and the FMU that reads the gain
+    comes after that; a native plant whose outputs are its states (no feedthrough) fed by an FMU
+    controller with feedthrough needs no second evaluation before the controller."""
+    first = FMUBlock("first", fmus["feedthrough"], params={"gain": 0.5})
+    second = FMUBlock("second", fmus["feedthrough"], params={"gain": -2.0})
+    chain = System("chain", [second, robot(fmus), Gain("g", 3.0), first, Constant("c", {"v": 0.25})], [
+        ("robot.theta", "first.u1"), ("c.v", "first.u2"), ("first.y", "g.u"), ("g.y", "second.u1"),
+        ("c.v", "second.u2"), ("second.y", "robot.omega_R"), ("first.w", "robot.omega_L")])
+    ctrl = FMUBlock("ctrl", fmus["feedthrough"], params={"gain": -1.5})
+    plant = System("plant", [ctrl, ModelBlock("robot", "ddr_kinematic", start=START)], [
+        ("robot.theta", "ctrl.u1"), ("robot.x", "ctrl.u2"), ("ctrl.y", "robot.omega_R"), ("ctrl.w", "robot.omega_L")])
+    settings = Settings(stop_time=2.0, step=0.01)
+    for system in (chain, plant):
+        assert fmu_loop_unsupported(system) is None
+        ours = run_fmu_loop(system, settings)
+        ref = simulate(system, settings.model_copy(update={"compiled": False}))
+        assert list(ours.frame.columns) == list(ref.frame.columns) and len(ours.frame) == 201
+        np.testing.assert_array_equal(ours.frame.to_numpy(), ref.frame.to_numpy())
+    theta = ref["robot.theta"].to_numpy()
+    np.testing.assert_allclose(ref["ctrl.y"], -1.5 * theta, rtol=0, atol=1e-15)
+    assert np.ptp(theta) > 0.1
+
+
 @pytest.mark.parametrize("make, reason", [
     (lambda f: System("s", [FMUBlock("ball", f["bouncing_ball"], integrator="bdf"), Gain("g", 1.0)],
                       [("ball.h", "g.u")]),
      "model-exchange FMU block 'ball' integrates with 'bdf' (the compiled loop integrates with RK4)"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"])], inputs=["ft.u1"]), "external inputs"),
     (lambda f: System("s", [FMUBlock("ft", f["feedthrough"]), Gain("g", 1.0), Constant("c", {"v": 1.0})],
-                      [("ft.y", "g.u"), ("c.v", "ft.u1")]),
-     "'ft' has direct-feedthrough output(s) y connected to native blocks"),
+                      [("ft.y", "g.u"), ("g.y", "ft.u1"), ("c.v", "ft.u2")]),
+     "the FMUs' direct-feedthrough outputs and inputs form an algebraic loop"),
     (lambda f: System("s", [FMUBlock("a", f["feedthrough"]), FMUBlock("b", f["feedthrough"]), Constant("c", {"v": 1.0})],
                       [("a.y", "b.u1"), ("b.y", "a.u1"), ("c.v", "a.u2"), ("c.v", "b.u2")]),
      "the FMUs' direct-feedthrough outputs and inputs form an algebraic loop"),
