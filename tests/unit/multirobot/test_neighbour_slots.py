@@ -136,3 +136,31 @@ def test_antipodal_swap_of_32_with_a_fixed_sensing_radius_and_8_slots():
     t = f["time"].to_numpy()
     assert t[np.flatnonzero((err > 0.1).any(axis=1))[-1] + 1] == pytest.approx(59.65, abs=1e-9)
     assert schedules[-1].dropped == 357  # the crowd overflowed the slots: the nearest were kept
+
+
+def test_crowd_nearest_keeps_the_nearest_robots_in_input_order_instead_of_stopping():
+    """The crossing files with 2 slots stop the run (above); with crowd: nearest they run to the
+    end, and every list holds the 2 nearest of the robots within the sensing radius + skin, in
+    input order (checked against distances computed here from the recorded states)."""
+    import cosim.fields.neighbours as nb
+
+    made = []
+    original = nb.NeighbourSchedule.parameters
+    nb.NeighbourSchedule.parameters = lambda self, p, states, t: made.append((self, self.skin, np.array(states),
+                                                                              original(self, p, states, t))) or made[-1][3]
+    try:
+        outcome, _ = run(_files(6, 2).replace("slots: 2", "slots: 2\n    crowd: nearest"))
+    finally:
+        nb.NeighbourSchedule.parameters = original
+    assert not outcome.runs["base"].stopped
+    crowded = 0
+    for schedule, skin, states, p in made:
+        pos = schedule.positions(states)
+        for b in schedule.blocks:
+            d = np.hypot(*(pos[list(b.others)] - pos[b.own]).T)
+            near = [k for k in range(len(b.others)) if d[k] <= b.sensing + skin]
+            want = sorted(sorted(near, key=lambda k: d[k])[:2])
+            want += [len(b.others)] * (2 - len(want))
+            assert p[list(b.params)].tolist() == want
+            crowded += len(near) > 2
+    assert crowded > 0 and made[-1][0].dropped > 0  # some lists were cut to the nearest, some inside the sensing radius
