@@ -30,7 +30,6 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-import scipy.linalg  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
@@ -597,7 +596,8 @@ class MultigridPreconditioner:
             a[q.ravel(), p.ravel()] -= c.ravel()
         a = a[np.ix_(cells, cells)]
         try:  # SPD unless a coarse region lost every Dirichlet coupling; then the pseudo-inverse
-            self._coarse_pinv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(a), np.eye(len(cells)))
+            l_inv = np.linalg.inv(np.linalg.cholesky(a))  # a^-1 = L^-T L^-1 (numpy: no scipy call overhead)
+            self._coarse_pinv = l_inv.T @ l_inv
         except np.linalg.LinAlgError:
             self._coarse_pinv = np.linalg.pinv(a, hermitian=True)
 
@@ -653,9 +653,8 @@ class SolveInfo:
     solves: int = 1  # linear solves behind ``iterations`` (rescaled sub-domain solves)
 
 
-def _load(problem: GridProblem, mg: MultigridPreconditioner) -> np.ndarray:
-    """b of ``A_ff u_f = b``: couplings of free cells to fixed values and to the edge ghosts."""
-    u0 = problem.initial()
+def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> np.ndarray:
+    """b of ``A_ff u_f = b``: couplings of free cells to fixed values (``u0``) and to the edge ghosts."""
     b = mg.residual(u0, np.zeros(u0.shape), np.zeros(u0.shape))  # the stencil reads fixed neighbours' values
     g = problem.edge_values()
     b[:, 0] += problem.cx[:, 0] * g["left"]
@@ -675,8 +674,9 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     k = int(lv.parallel)
     runs = (lv.ptr, lv.runs)
     _step, _dot, _xpby = _STEP[k], _DOT[k], _XPBY[k]
-    free = lv.free.astype(bool)
-    b = _load(problem, mg)
+    free = lv.free.view(np.bool_)
+    u0 = problem.initial()
+    b = _load(problem, mg, u0)
     b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
     x = np.where(free, x0, 0.0) if x0 is not None else np.zeros(b.shape)
     r = mg.residual(x, b, np.zeros(b.shape))  # every vector is 0 on fixed cells: the kernels visit only free ones
@@ -700,4 +700,4 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
         rz = rz_new
     mg.residual(x, b, q)
     true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
-    return np.where(free, x, problem.initial()), SolveInfo(it, true, time.perf_counter() - t0)
+    return np.where(free, x, u0), SolveInfo(it, true, time.perf_counter() - t0)
