@@ -49,24 +49,29 @@ def plant(fmu: Path, isolation: str) -> System:
                   [("w.omega_R", "robot.omega_R"), ("w.omega_L", "robot.omega_L")])
 
 
-def per_step(fmu: Path, isolation: str, steps: int, reps: int, compiled: bool = False) -> tuple[float, np.ndarray]:
+def per_step(fmu: Path, isolation: str, steps: int, reps: int, compiled: bool = False) -> tuple[float, np.ndarray, int]:
     """Microseconds per step: the fastest of ``reps`` long runs minus the fastest of ``reps`` one-step
-    runs (the set-up, the child's start included, taken out by its own best time, so that one slow
-    start cannot make the difference negative), and the last long run's final row."""
-    settings = Settings(stop_time=steps * STEP, step=STEP, compiled=compiled)
+    runs (the set-up, the child's start included, taken out by its own best time), the last long run's
+    final row, and the steps timed. The long runs grow (x4, up to 64 x ``steps``) until the steps take
+    longer than the set-up, so that the set-up's noise cannot make the difference small or negative."""
     start = Settings(stop_time=STEP, step=STEP, compiled=compiled)  # set-up and one step
-    setup, run, row = float("inf"), float("inf"), None
     simulate(plant(fmu, isolation), start)  # warm-up (the compiled loop is compiled and cached here)
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        simulate(plant(fmu, isolation), start)
-        t1 = time.perf_counter()
-        result = simulate(plant(fmu, isolation), settings)
-        t2 = time.perf_counter()
-        assert result.completed, result.stopped
-        setup, run = min(setup, t1 - t0), min(run, t2 - t1)
-        row = result.frame.iloc[-1].to_numpy(dtype=float)
-    return (run - setup) / (steps - 1) * 1e6, row
+    for _ in range(4):
+        settings = Settings(stop_time=steps * STEP, step=STEP, compiled=compiled)
+        setup, run, row = float("inf"), float("inf"), None
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            simulate(plant(fmu, isolation), start)
+            t1 = time.perf_counter()
+            result = simulate(plant(fmu, isolation), settings)
+            t2 = time.perf_counter()
+            assert result.completed, result.stopped
+            setup, run = min(setup, t1 - t0), min(run, t2 - t1)
+            row = result.frame.iloc[-1].to_numpy(dtype=float)
+        if run - setup > max(setup, 0.02):
+            break
+        steps *= 4
+    return max(run - setup, 0.0) / (steps - 1) * 1e6, row, steps
 
 
 def main() -> None:
@@ -78,20 +83,28 @@ def main() -> None:
     steps, reps = (2000, 3) if args.smoke else (args.steps, args.reps)
     with tempfile.TemporaryDirectory() as tmp:
         fmu = build("ddr", Path(tmp))
-        isolated, row_p = per_step(fmu, "process", steps, reps)
-        inside, row_n = per_step(fmu, "none", steps, reps)
-        loop, row_c = per_step(fmu, "none", 20 * steps, reps, compiled=True)  # ~0.2 us/step: longer runs
-        watched, row_w = per_step(fmu, "process", 20 * steps, reps, compiled=True)
-    assert np.array_equal(row_p, row_n), (row_p, row_n)  # the same numbers either way
-    assert np.array_equal(row_c, row_w), (row_c, row_w)
-    print(f"DDR FMU (FMI 2 CS) alone, best of {reps}; final rows identical isolated and in process")
-    print(f"  compiled C loop, {20 * steps} steps: isolated (forked, watched child) {watched:.3f} us/step, "
-          f"in process {loop:.3f} us/step")
-    print(f"  Python block loop, {steps} steps: isolated (socket) {isolated:.1f} us/step, in process {inside:.1f} us/step")
+        isolated, row_p, n_p = per_step(fmu, "process", steps, reps)
+        inside, row_n, n_n = per_step(fmu, "none", steps, reps)
+        loop, row_c, n_c = per_step(fmu, "none", 20 * steps, reps, compiled=True)  # ~0.2 us/step: longer runs
+        watched, row_w, n_w = per_step(fmu, "process", 20 * steps, reps, compiled=True)
+    same = []
+    for (n_a, row_a), (n_b, row_b) in (((n_p, row_p), (n_n, row_n)), ((n_c, row_c), (n_w, row_w))):
+        if n_a == n_b:  # the same steps: the same numbers either way
+            assert np.array_equal(row_a, row_b), (row_a, row_b)
+            same.append(True)
+    print(f"DDR FMU (FMI 2 CS) alone, best of {reps}" + ("; final rows identical isolated and in process" if same else ""))
+    print(f"  compiled C loop: isolated (forked, watched child; {n_w} steps) {watched:.3f} us/step, "
+          f"in process ({n_c} steps) {loop:.3f} us/step")
+    print(f"  Python block loop: isolated (socket; {n_p} steps) {isolated:.1f} us/step, "
+          f"in process ({n_n} steps) {inside:.1f} us/step")
     print(f"per-step time, isolated vs in process (compiled loop): ours {watched:.3f} us vs in-process {loop:.3f} us "
-          f"= {watched / loop:.2f}x")
+          f"= {ratio(watched, loop):.2f}x")
     print(f"per-step time, isolated vs in process (Python block loop): ours {isolated:.1f} us vs "
-          f"in-process {inside:.1f} us = {isolated / inside:.2f}x")
+          f"in-process {inside:.1f} us = {ratio(isolated, inside):.2f}x")
+
+
+def ratio(a: float, b: float) -> float:
+    return a / b if b > 0 else float("inf")
 
 
 if __name__ == "__main__":

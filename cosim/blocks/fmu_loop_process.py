@@ -22,6 +22,7 @@ platforms without ``fork`` keep the Python loop.
 
 from __future__ import annotations
 
+import ctypes
 import faulthandler
 import logging
 import mmap
@@ -120,6 +121,7 @@ def _child(execute: Callable[..., tuple], fmus: list[Any], rows: np.ndarray, mon
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the master's
         faulthandler.disable()  # a crash here is the master's to report, without a Python dump
+        _exit_without_cleanup()
         for b in fmus:
             b.isolation = "none"  # this process is the isolation
         mon[5] = _NOT_STARTED
@@ -138,6 +140,19 @@ def _child(execute: Callable[..., tuple], fmus: list[Any], rows: np.ndarray, mon
             pass
     finally:
         os._exit(code)  # no atexit handlers, no test-runner teardown: this is a copy of the master
+
+
+def _exit_without_cleanup() -> None:
+    """An FMU that calls exit(n) in this forked copy of the master must end it with status n: without
+    this the C exit handlers and library destructors of the master's libraries run here too (for
+    threads and state this copy does not have) and may crash it, which would be reported as a crash.
+    glibc's on_exit(3) hands the status to the handler registered last, which runs first: _exit."""
+    try:
+        libc = ctypes.CDLL(None)
+        libc.on_exit.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        libc.on_exit(ctypes.cast(libc._exit, ctypes.c_void_p), None)
+    except (AttributeError, OSError):  # not glibc: exit handlers run as they do
+        pass
 
 
 def _error_args(error: FMUError | None) -> tuple | None:

@@ -250,3 +250,29 @@ def test_a_hang_before_the_loop_falls_back_to_the_socket_path(fmus, monkeypatch)
     with pytest.raises(FMUError, match="fmi2EnterInitializationMode"):
         simulate(hazard(fmus, "hazard", 6, isolation="process"), SETTINGS)
     assert calls == [1]
+
+
+def test_an_fmu_calling_exit_in_the_supervised_child_skips_the_masters_exit_handlers(fmus, tmp_path):
+    """The forked child is a copy of the master, exit handlers included: one that would crash there (a
+    C exit handler pointing nowhere, registered in the master first) must not turn the FMU's exit(3)
+    into a reported SIGSEGV."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "run.py"
+    script.write_text(f"""
+import ctypes, os
+libc = ctypes.CDLL(None)
+libc.on_exit.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+libc.on_exit(1, None)  # an exit handler at address 1: calling it crashes
+from cosim.blocks.fmu_block import FMUBlock
+from cosim.simulate import Settings, simulate
+from cosim.system import System
+block = FMUBlock("plant", {str(fmus["hazard"])!r}, params={{"mode": 8, "at": 0.5, "k": -2.0}}, isolation="process")
+print(simulate(System("s", [block], []), Settings(stop_time=1.0, step=0.1)).stopped, flush=True)
+os._exit(0)  # this process has the bad handler too
+""")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == ("FMU block 'plant': fmi2DoStep at t=0.5 ended the FMU process (exit status 3) "
+                                   "(the run stopped; rows before t=0.5 are kept)")
