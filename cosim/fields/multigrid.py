@@ -70,9 +70,38 @@ def _free_runs(free):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True)
+def _plus_neighbours(s, e, cx, cy, i, j):  # pragma: no cover - compiled
+    """``s`` plus the face-weighted neighbours of cell (i, j) (face conductances cx, cy), in one order."""
+    ny, nx = e.shape
+    if j > 0:
+        s += cx[i, j] * e[i, j - 1]
+    if j < nx - 1:
+        s += cx[i, j + 1] * e[i, j + 1]
+    if i > 0:
+        s += cy[i, j] * e[i - 1, j]
+    if i < ny - 1:
+        s += cy[i + 1, j] * e[i + 1, j]
+    return s
+
+
+@numba.njit(inline="always", cache=True)
+def _plus_neighbours_u(s, e, cx, cy, i, j):  # pragma: no cover - compiled
+    """``_plus_neighbours`` with the same conductance cx (cy) on every interior face (scalars)."""
+    ny, nx = e.shape
+    if j > 0:
+        s += cx * e[i, j - 1]
+    if j < nx - 1:
+        s += cx * e[i, j + 1]
+    if i > 0:
+        s += cy * e[i - 1, j]
+    if i < ny - 1:
+        s += cy * e[i + 1, j]
+    return s
+
+
+@numba.njit(inline="always", cache=True)
 def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
     """Gauss-Seidel update of one colour of the free cells of row i (fixed cells stay 0)."""
-    ny, nx = e.shape
     for k in range(ptr[i], ptr[i + 1]):
         a, b = runs[k, 0], runs[k, 1]
         start = a + ((a + i + color) & 1)
@@ -81,16 +110,7 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
                 e[i, j] = f[i, j] * inv_diag[i, j]
             continue
         for j in range(start, b, 2):
-            s = f[i, j]
-            if j > 0:
-                s += cx[i, j] * e[i, j - 1]
-            if j < nx - 1:
-                s += cx[i, j + 1] * e[i, j + 1]
-            if i > 0:
-                s += cy[i, j] * e[i - 1, j]
-            if i < ny - 1:
-                s += cy[i + 1, j] * e[i + 1, j]
-            e[i, j] = s * inv_diag[i, j]
+            e[i, j] = _plus_neighbours(f[i, j], e, cx, cy, i, j) * inv_diag[i, j]
 
 
 def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
@@ -116,26 +136,15 @@ def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma
 
 def _residual_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
     """r = f - A e on free cells (r is left untouched, i.e. 0, on fixed cells, where f is 0 too)."""
-    ny, nx = e.shape
-    for i in numba.prange(ny):
+    for i in numba.prange(e.shape[0]):
         for k in range(ptr[i], ptr[i + 1]):
             for j in range(runs[k, 0], runs[k, 1]):
-                s = f[i, j] - diag[i, j] * e[i, j]
-                if j > 0:
-                    s += cx[i, j] * e[i, j - 1]
-                if j < nx - 1:
-                    s += cx[i, j + 1] * e[i, j + 1]
-                if i > 0:
-                    s += cy[i, j] * e[i - 1, j]
-                if i < ny - 1:
-                    s += cy[i + 1, j] * e[i + 1, j]
-                r[i, j] = s
+                r[i, j] = _plus_neighbours(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
 
 
 @numba.njit(inline="always", cache=True)
 def _row_u(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
     """As ``_row`` with the same conductance cx (cy) on every interior face (scalars)."""
-    ny, nx = e.shape
     for k in range(ptr[i], ptr[i + 1]):
         a, b = runs[k, 0], runs[k, 1]
         start = a + ((a + i + color) & 1)
@@ -144,16 +153,7 @@ def _row_u(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cov
                 e[i, j] = f[i, j] * inv_diag[i, j]
             continue
         for j in range(start, b, 2):
-            s = f[i, j]
-            if j > 0:
-                s += cx * e[i, j - 1]
-            if j < nx - 1:
-                s += cx * e[i, j + 1]
-            if i > 0:
-                s += cy * e[i - 1, j]
-            if i < ny - 1:
-                s += cy * e[i + 1, j]
-            e[i, j] = s * inv_diag[i, j]
+            e[i, j] = _plus_neighbours_u(f[i, j], e, cx, cy, i, j) * inv_diag[i, j]
 
 
 def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
@@ -177,20 +177,10 @@ def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # prag
 
 def _residual_u_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
     """``_residual_py`` for uniform interior conductances (scalars cx, cy)."""
-    ny, nx = e.shape
-    for i in numba.prange(ny):
+    for i in numba.prange(e.shape[0]):
         for k in range(ptr[i], ptr[i + 1]):
             for j in range(runs[k, 0], runs[k, 1]):
-                s = f[i, j] - diag[i, j] * e[i, j]
-                if j > 0:
-                    s += cx * e[i, j - 1]
-                if j < nx - 1:
-                    s += cx * e[i, j + 1]
-                if i > 0:
-                    s += cy * e[i - 1, j]
-                if i < ny - 1:
-                    s += cy * e[i + 1, j]
-                r[i, j] = s
+                r[i, j] = _plus_neighbours_u(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
 
 
 def _step_py(u, r, p, q, alpha, ptr, runs):  # pragma: no cover - compiled
