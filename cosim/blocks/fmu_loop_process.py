@@ -18,6 +18,11 @@ If the child fails before the loop starts (instantiation, initialization), :func
 returns None and the master runs the Python loop, each isolated FMU in its own process, which
 reports that failure as it always does. Model-exchange FMUs (the engine calls many functions) and
 platforms without ``fork`` keep the Python loop.
+
+The child is a fork of a process that may have threads (numba, BLAS, Dask): only the forking thread
+exists in it, so it must not need a lock another thread held. It uses none of those libraries: it
+loads and calls the FMUs (``dlopen``, fmpy), runs the C loop, pickles its outcome to the pipe and
+leaves with ``_exit``; a child that hangs anyway is killed by the start-up or call time limit.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import mmap
 import os
 import signal
 import time as clock
+import warnings
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable
 
@@ -59,7 +65,9 @@ def run_supervised(execute: Callable[..., tuple], fmus: list[Any], shape: tuple[
     mon = np.frombuffer(shared, dtype=np.int32, count=8)
     rows = np.frombuffer(shared, dtype=float, count=shape[0] * shape[1], offset=_HEADER).reshape(shape)
     reader, writer = os.pipe()
-    pid = os.fork()
+    with warnings.catch_warnings():  # Python 3.12+ warns on fork in a threaded process (numba, BLAS, Dask):
+        warnings.filterwarnings("ignore", "This process .* is multi-threaded", DeprecationWarning)
+        pid = os.fork()  # the child runs only the FMUs, the C loop and the pipe, then _exit; see the docstring
     if pid == 0:  # the child: never returns
         os.close(reader)
         _child(execute, fmus, rows, mon, Connection(writer, readable=False))
