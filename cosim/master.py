@@ -128,11 +128,6 @@ def _begin(system: System, settings: "Settings") -> tuple[list[LogMessage], dict
     return messages, ext, state, rec
 
 
-def _failed(err: FMUError) -> str:
-    """The ``stopped`` text of an FMI call that failed in a step: block, function and time."""
-    return f"{err} (the run stopped; rows before t={err.time:.10g} are kept)"
-
-
 def _detached(err: FMUError) -> FMUError:
     """``err`` without its traceback and context (kept in ``Result.failure``, it must not keep the
     frames, and through them the blocks and their extracted FMUs, alive)."""
@@ -199,7 +194,7 @@ def run_blocks(system: System, settings: "Settings") -> Result:
                 try:
                     state = system.step(t0 + k * h, h, state, ext, settings.algorithm)
                 except FMUError as err:
-                    stopped, failure = _failed(err), _detached(err)
+                    stopped, failure = err.stop_text(), _detached(err)
                     break
                 times.append(t0 + (k + 1) * h)
                 rows.append(rec.values(state))
@@ -389,7 +384,7 @@ def _variable_loop(system: System, settings: "Settings", messages: list[LogMessa
                 half = system.step(t, h / 2, state, ext, "jacobi")
                 two = system.step(t + h / 2, h / 2, half, ext, "jacobi")
             except FMUError as err:
-                stopped, failure = _failed(err), _detached(err)
+                stopped, failure = err.stop_text(), _detached(err)
                 break
             a = np.array(rec.values(full), dtype=object)[rec.real].astype(float)
             b = np.array(rec.values(two), dtype=object)[rec.real].astype(float)

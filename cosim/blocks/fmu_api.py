@@ -33,6 +33,10 @@ class FMUError(RuntimeError):
         self.block, self.function, self.status, self.time = block, function, status, time
         self.detail, self.fmu = detail, fmu
 
+    def stop_text(self) -> str:
+        """The ``Result.stopped`` text of a run this error ended: block, function and time."""
+        return f"{self} (the run stopped; rows before t={self.time:.10g} are kept)"
+
     def with_file(self, fmu: str) -> "FMUError":
         """The same error naming the FMU file too (errors at initialization)."""
         return FMUError(self.block, self.function, self.status, self.time, self.detail, fmu)

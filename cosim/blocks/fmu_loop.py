@@ -432,10 +432,11 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
     def src(names: list[list[str]]) -> Any:
         return _ints([index[".".join(system.sources[(b.name, i)])] for b, g in zip(fmus, names) for i in g])
 
-    u_src = [index[".".join(system.sources[tuple(e.split(".", 1))])] for e in sub.inputs]
-    row_order = _row_order(system, fmus)
+    u_from = [".".join(system.sources[tuple(e.split(".", 1))]) for e in sub.inputs]  # each native input's source
+    u_src = [index[s] for s in u_from]
     posts = {f"{b.name}.{o}" for b, fed in zip(fmus, fed_outputs) for o in fed}
-    u_late = [int(".".join(system.sources[tuple(e.split(".", 1))]) in posts) for e in sub.inputs]
+    u_late = [int(s in posts) for s in u_from]
+    row_order = _row_order(system, fmus)
 
     def vrs(groups: list[list[str]], blocks: list[FMUBlock] = fmus) -> tuple[Any, Any]:
         return (_ints([len(g) for g in groups]),
@@ -491,11 +492,10 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
             if code >= 10:
                 err = FMUError(inst.block, ENGINE_FUNCTIONS[inst.version][code - 10], fail[2].value, fail_time.value,
                                inst.last_error)
-                failure = f"{err} (the run stopped; rows before t={fail_time.value:.10g} are kept)"
             else:
                 t_fail = fail_time.value if code == 1 else settings.start_time + (done - (1 if code == 2 else 0)) * settings.step
                 err = FMUError(inst.block, _FUNCTIONS[inst.version][code], fail[2].value, t_fail, inst.last_error)
-                failure = f"{err} (the run stopped; rows before t={t_fail:.10g} are kept)"
+            failure = err.stop_text()
         ended = (fmus[term_fmu.value].name, term_time.value) if term_fmu.value >= 0 else None
         return done, failure, err, ended
 

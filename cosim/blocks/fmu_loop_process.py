@@ -41,15 +41,13 @@ from typing import Any, Callable
 import numpy as np
 
 from cosim.blocks.fmu_api import FMUError
+from cosim.blocks.fmu_loop import _FUNCTIONS  # the names of the loop's function codes (mon[2])
 from cosim.blocks.fmu_process import START_TIMEOUT, FMUCrashError, _died
 
 log = logging.getLogger(__name__)
 
 _HEADER = 64  # bytes before the rows: the monitor (8 int32) and padding
 _POLL = 0.05  # s between looks at the monitor
-# the loop's function codes (fmu_loop.py: 0 get Real, 1 set, 2 doStep, 3 get Integer, 4 get Boolean)
-_FUNCTIONS = {2: ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2GetInteger", "fmi2GetBoolean"),
-              3: ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", "fmi3GetInt32", "fmi3GetBoolean")}
 _NOT_STARTED, _LOOPING, _FINISHING = 0, 1, 2  # the child's phase (monitor word 5)
 
 
@@ -206,7 +204,7 @@ def _crash(fmus: list[Any], mon: np.ndarray, settings: Any, what: str, messages:
     function = _FUNCTIONS[block._version][int(mon[2])]
     at = settings.start_time + int(mon[4]) * settings.step
     error = FMUCrashError(block.name, function, at, what)
-    return int(mon[0]), f"{error} (the run stopped; rows before t={at:.10g} are kept)", error, None, {}, messages, rows
+    return int(mon[0]), error.stop_text(), error, None, {}, messages, rows
 
 
 __all__ = ["run_supervised"]
