@@ -9,10 +9,10 @@ an :class:`FMUError` naming the block, the FMI function and the simulation time:
 stops the run there and keeps every row computed before, and its own process goes on.
 
 Round trips are what isolation costs (one is some tens of microseconds), so once the instance is
-initialized a ``set`` (of values, of the time, of the continuous states) is not sent by itself: it travels with the next call that needs an answer,
-and the child runs the calls in their order (it acknowledges each, so a crash is still named by
-the function it happened in; an error status of a set is raised at that next call, naming the
-set). After a ``doStep`` the child also runs the ``get`` calls that followed the previous
+initialized a ``set`` (of values, of the time, of the continuous states) is not sent by itself: it
+travels with the next call that needs an answer, and the child runs the calls in their order (it
+acknowledges each, so a crash is still named by the function it happened in; an error status of a
+set is raised at that next call, naming the set). After a ``doStep`` the child also runs the ``get`` calls that followed the previous
 ``doStep`` and sends their values along; a ``get`` with the same arguments and no other call in
 between is then answered from them. One step of a co-simulation FMU (set inputs, doStep, get
 outputs) is one round trip.
@@ -392,16 +392,7 @@ def serve(conn: Connection) -> None:
             inst.free()
             conn.send(("ok", None, inst.time))
             return
-        if method != "batch":
-            inst.time = at
-            try:
-                result = handlers[method](*args)
-            except Exception as exc:  # noqa: BLE001 - every error goes back to the master
-                reply_error(exc)
-                continue
-            conn.send(("ok", result, inst.time))
-            continue
-        calls, prefetch = args
+        calls, prefetch = args if method == "batch" else ([(method, at, args)], [])  # a lone call: a batch of one
         try:
             for k, (name, when, call_args) in enumerate(calls):
                 inst.time = when
