@@ -311,22 +311,25 @@ def fmu_loop_unsupported(system: Any) -> str | None:
         if order is None or (order and used):
             return (f"model-exchange FMU block {b.name!r}: its discrete inputs' sources and the outputs other "
                     "blocks read are evaluated around its input events in an order the compiled loop does not mirror")
-    if _row_order(system, fmus) is None:
+    if _row_order(system, fmus, _native_part(system)) is None:
         return "the FMUs' direct-feedthrough outputs and inputs form an algebraic loop"
     return None
 
 
-def _row_order(system: Any, fmus: list[FMUBlock]) -> list[int] | None:
+def _row_order(system: Any, fmus: list[FMUBlock], sub: Any) -> list[int] | None:
     """The order within a row of the FMUs (their index) and, as ``len(fmus)``, the native blocks'
     second evaluation (present when a native input reads an FMU's feedthrough output): each FMU after
     the FMUs whose feedthrough outputs it reads and, if it reads a native output depending on such an
-    input, after that evaluation. None when the constraints are circular (an algebraic loop)."""
+    input, after that evaluation. ``sub``: :func:`_native_part` of ``system`` (its feedthrough says
+    which native outputs depend on which native inputs). None when the constraints are circular (an
+    algebraic loop)."""
     nf = len(fmus)
     index = {b.name: f for f, b in enumerate(fmus)}
     fed = {b.name: _fed(system, b) for b in fmus}
     late_inputs = {d for d, (src, out) in system.sources.items()
                    if system.blocks[d[0]].is_native and src in index and out in fed[src]}
-    late_outputs = _native_outputs_depending_on(system, late_inputs)
+    late = {f"{b}.{i}" for b, i in late_inputs}
+    late_outputs = {tuple(o.split(".", 1)) for o, deps in sub.feedthrough.items() if deps & late}
     after: dict[int, set[int]] = {f: set() for f in range(nf + 1 if late_inputs else nf)}
     for (dst, _), (src, out) in system.sources.items():
         if src in index and out in fed[src]:
@@ -345,22 +348,16 @@ def _row_order(system: Any, fmus: list[FMUBlock]) -> list[int] | None:
     return order
 
 
-def _native_outputs_depending_on(system: Any, inputs: set[tuple[str, str]]) -> set[tuple[str, str]]:
-    """Native (block, output) ports that depend directly, through native blocks' feedthrough and
-    native-to-native connections, on the native (block, input) ports ``inputs``."""
-    reached: set[tuple[str, str]] = set()
-    todo = list(inputs)
-    seen = set(todo)
-    while todo:
-        block, port = todo.pop()
-        for out, deps in system.blocks[block].feedthrough.items():
-            if port in deps and (block, out) not in reached:
-                reached.add((block, out))
-                for (dst, dport), src in system.sources.items():
-                    if src == (block, out) and system.blocks[dst].is_native and (dst, dport) not in seen:
-                        seen.add((dst, dport))
-                        todo.append((dst, dport))
-    return reached
+def _native_part(system: Any) -> Any:
+    """The native blocks as a System whose inputs are the native inputs that FMU outputs feed."""
+    from cosim.system import System
+
+    native = [b for b in system.blocks.values() if b.is_native]
+    fed = [f"{d[0]}.{d[1]}" for d, s in system.sources.items()
+           if system.blocks[d[0]].is_native and not system.blocks[s[0]].is_native]
+    inner = [(f"{s[0]}.{s[1]}", f"{d[0]}.{d[1]}") for d, s in system.sources.items()
+             if system.blocks[d[0]].is_native and system.blocks[s[0]].is_native]
+    return System(f"{system.name}_native", native, inner, inputs=fed)
 
 
 class LoopCompileError(RuntimeError):
@@ -386,7 +383,6 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
     FMUs the loop runs in a supervised child (:mod:`cosim.blocks.fmu_loop_process`); None when it
     could not start there (the caller then runs the Python loop, each isolated FMU in its process)."""
     from cosim.fused import cosim_step
-    from cosim.system import System
 
     why = fmu_loop_unsupported(system)
     if why:
@@ -394,12 +390,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
     if settings.algorithm != "jacobi":
         raise ValueError(f"the compiled FMU loop runs the Jacobi algorithm, not {settings.algorithm!r}")
     fmus = [b for b in system.blocks.values() if not b.is_native]
-    native = [b for b in system.blocks.values() if b.is_native]
-    fed = [f"{d[0]}.{d[1]}" for d, s in system.sources.items()
-           if system.blocks[d[0]].is_native and not system.blocks[s[0]].is_native]
-    inner = [(f"{s[0]}.{s[1]}", f"{d[0]}.{d[1]}") for d, s in system.sources.items()
-             if system.blocks[d[0]].is_native and system.blocks[s[0]].is_native]
-    sub = System(f"{system.name}_native", native, inner, inputs=fed)
+    sub = _native_part(system)
     step = cosim_step(sub, settings.step, "jacobi")
     if step.sym.nw:
         raise ValueError(f"system {system.name!r}: the compiled FMU loop does not pre-draw noise samples")
@@ -436,7 +427,7 @@ def run_fmu_loop(system: Any, settings: Any) -> Result | None:
     u_src = [index[s] for s in u_from]
     posts = {f"{b.name}.{o}" for b, fed in zip(fmus, fed_outputs) for o in fed}
     u_late = [int(s in posts) for s in u_from]
-    row_order = _row_order(system, fmus)
+    row_order = _row_order(system, fmus, sub)
 
     def vrs(groups: list[list[str]], blocks: list[FMUBlock] = fmus) -> tuple[Any, Any]:
         return (_ints([len(g) for g in groups]),
