@@ -20,7 +20,10 @@ below that its guidance is flat.  Rescaling per sub-domain resolves all of it:
    stays below ~1/CUT_MARGIN relative.  ``depth`` adapts (``BAND_FACTOR`` x the depth accepted in
    the last stage -- for the first, whole-grid stage, the steps from the target -- doubled
    when a band is accepted through), so the total work is a few full solves however long the
-   maze, and an open map whose U decays slowly needs no band at all.
+   maze, and an open map whose U decays slowly needs no band at all.  On a large grid the first
+   stage is a band too, ``FIRST_DEPTH`` x sqrt(free cells) steps around the data, unless that
+   band would hold nearly every cell: a whole-grid first stage of a 980^2 maze accepted 7 % of
+   it at the cost of a full solve (0.6 -> 0.3 s measured).
 
 Why this is the harmonic field: each stage solves the discrete Laplace equation of the
 full problem restricted to Omega_k with the exact interface condition (the values of its
@@ -52,6 +55,9 @@ log = logging.getLogger(__name__)
 
 CUT_MARGIN = 1e6  # accept cells at least this far above the truncated solution next to the band's cut
 MIN_DEPTH = 32  # smallest band depth (cells)
+FIRST_DEPTH = 1.2  # the first stage's band: this many times sqrt(free cells) steps from the data (a square's diagonal and more)
+FIRST_CUT = 0.2  # ... unless that leaves less than this fraction of the free cells out: then the whole grid
+FIRST_BAND_MIN = 65_536  # ... and only from this many free cells (smaller grids: one whole-grid solve is cheap)
 BAND_FACTOR = 1.8  # band depth over the depth the last stage accepted (a stage accepts ~10 orders, the cut needs 6 more)
 ACCEPT_MARGIN = 1e4  # accept cells at least this far above the level a solve resolves (relative error <= 1e-4)
 DIRECT_FLOOR = 1e-250  # a direct solve is componentwise accurate down to underflow; accept above this
@@ -182,14 +188,22 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
     known = problem.fixed & (problem.values > 0)
     log_u[known] = np.log(problem.values[known])
     free = ~problem.fixed
-    # steps from the sink of the first (whole-grid) stage: how deep it reaches sets the next band's depth
-    first = _steps(free, free & _dilate4(known), free.size)
-    pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
     guess = np.full(problem.shape, -np.inf)  # log U of resolved but unaccepted cells: the next initial guess
+    n_free = int(free.sum())
+    depth = max(MIN_DEPTH, int(FIRST_DEPTH * np.sqrt(n_free)))
+    # steps from the data of the first stage: how deep it reaches sets the next band's depth
+    first = _steps(free, free & _dilate4(known), free.size)
+    ghosts = any(np.any(v) for v in problem.edge_values().values())
+    far = int((first > depth)[free].sum())
+    if n_free < FIRST_BAND_MIN or ghosts or far < FIRST_CUT * n_free or (first > free.size)[free].any():
+        # small, fed by edge data, or (nearly) everything is near the data: the whole grid
+        pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
+    else:  # a long maze: the first stage is a band around the data, as the later ones
+        labels, _ = ndimage.label(free)
+        pieces = [_piece(problem, log_u, labels, k, sl, depth, guess)
+                  for k, sl in enumerate(ndimage.find_objects(labels), start=1)]
     stages = solves = iterations = 0
     worst = 0.0
-    depth = MIN_DEPTH
-    n_free = int((~problem.fixed).sum())
     while pieces:
         stages += 1
         if stages > MAX_STAGES:

@@ -38,19 +38,26 @@ def ascent_reaches_target(ws, log_u):
     return False
 
 
-def test_rescaled_multigrid_reproduces_the_lu_solution_on_the_maze(studies, monkeypatch):
-    monkeypatch.setattr(solvers, "PIECE_DIRECT", 0)  # every sub-domain by multigrid
+@pytest.mark.parametrize("first_band", [False, True], ids=["whole-grid first stage", "banded first stage"])
+def test_rescaled_multigrid_reproduces_the_lu_solution_on_the_maze(studies, monkeypatch, first_band):
+    from cosim.fields import rescaled
+
     ws = maze(studies)
-    mg = solve(ws, SolverSpec(backend="multigrid"))
     lu = solve(ws, SolverSpec(backend="direct"))
+    monkeypatch.setattr(solvers, "PIECE_DIRECT", 0)  # every sub-domain by multigrid
+    if first_band:  # as on grids of 65 536 free cells and more: the first stage is a band around the target
+        monkeypatch.setattr(rescaled, "FIRST_BAND_MIN", 0)
+        monkeypatch.setattr(rescaled, "FIRST_DEPTH", 0.6)  # 0.6 sqrt(6 900) = 49 steps, of a maze 1 100 steps long
+    mg = solve(ws, SolverSpec(backend="multigrid"))
     free = ~mg.problem.fixed
     assert lu.info.method == "splu" and lu.log_u[free].min() / np.log(10) < -110  # 1 - V below 1e-110
     assert mg.info.method == "rescaled gmg-pcg" and "rescaled stages" in mg.info.note
     assert mg.info.solves > 10 and mg.info.iterations <= 12 * mg.info.solves
     err = np.abs(mg.log_u[free] - lu.log_u[free])
-    # measured 6.6e-7 over a range of 258 in log U (1.8e-3 when the pieces stopped at tol 1e-8 and
-    # accepted U down to 1e-7, where their relative error was up to 1e-2)
-    assert err.max() < 5e-6
+    # measured 3.2e-6 over a range of 258 in log U with a whole-grid first stage, 4.5e-6 with a 49-step
+    # first band (1.9e-6 .. 8.3e-6 for 33 .. 83 steps); each stage's bound is 1 / ACCEPT_MARGIN = 1e-4
+    # (1.8e-3 when the pieces stopped at tol 1e-8 and accepted U down to 1e-7)
+    assert err.max() < (1e-5 if first_band else 5e-6)
     assert ascent_reaches_target(ws, mg.log_u)
 
 
