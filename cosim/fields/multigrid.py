@@ -329,7 +329,7 @@ def _compiled(fn):
 _SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_U = (
     _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py,
                            _sweep_u_py, _residual_u_py))
-PARALLEL_CELLS = 1 << 17  # levels at least this large use the threaded kernels
+PARALLEL_CELLS = 1 << 13  # levels with at least this many free cells use the threaded kernels (980^2 maze, rescaled: 1 << 17 2.1 s, 1 << 13 1.4 s)
 
 
 
