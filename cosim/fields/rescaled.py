@@ -56,7 +56,7 @@ log = logging.getLogger(__name__)
 CUT_MARGIN = 1e6  # accept cells at least this far above the truncated solution next to the band's cut
 MIN_DEPTH = 32  # smallest band depth (cells)
 FIRST_DEPTH = 1.2  # the first stage's band: this many times sqrt(free cells) steps from the data (a square's diagonal and more)
-FIRST_CUT = 0.2  # ... unless that leaves less than this fraction of the free cells out: then the whole grid
+FIRST_CUT = 0.5  # ... unless that leaves less than this fraction of the free cells out: then the whole grid (a maze: 82 %, the cluttered 2048^2 map: 26 %, where the band made 4 stages of 3)
 FIRST_BAND_MIN = 65_536  # ... and only from this many free cells (smaller grids: one whole-grid solve is cheap)
 BAND_FACTOR = 1.8  # band depth over the depth the last stage accepted (a stage accepts ~10 orders, the cut needs 6 more)
 ACCEPT_MARGIN = 1e4  # accept cells at least this far above the level a solve resolves (relative error <= 1e-4)
