@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .problem import GridProblem
+from .rescaled import rescaled
 from .solvers import GridSolution, build_problem, dirichlet_log_u, solve_linear
 from .workspace import Shape
 
@@ -71,8 +72,8 @@ def add_obstacle(solution: GridSolution, shape: Shape, margin: int | None = None
         logs = [e.max() for e in edges.values() if e is not None and e.size] + [0.0 if (values > 0).any() else -np.inf]
         log_s = float(max(logs)) if np.isfinite(max(logs)) else 0.0
         edges = {k: None if e is None else np.exp(e - log_s) for k, e in edges.items()}
-        values = values * np.exp(-log_s)
-    ghost = {k: g[k][(slice(r0, r1) if k in ("left", "right") else slice(c0, c1))] if e is None else e
+        values = rescaled(values, log_s)  # walls' 0 stays 0 where exp(-log_s) overflows
+    ghost = {k: rescaled(g[k][(slice(r0, r1) if k in ("left", "right") else slice(c0, c1))], log_s) if e is None else e
              for k, e in edges.items()}
     local = GridProblem(problem.cx[r0:r1, c0:c1 + 1], problem.cy[r0:r1 + 1, c0:c1], problem.fixed[box],
                         values, problem.anchor[box], ghost)

@@ -134,6 +134,15 @@ def _grow(box: tuple[slice, slice], shape: tuple[int, int], mask: np.ndarray | N
             slice(max(box[1].start - 1, 0), min(box[1].stop + 1, shape[1])))
 
 
+def rescaled(values: np.ndarray, log_s: float) -> np.ndarray:
+    """values / exp(log_s) without forming exp(-log_s), which overflows below U = 1e-308 (a wall's
+    0 stays 0 however small the scale)."""
+    out = np.zeros(values.shape)
+    nz = values != 0
+    out[nz] = np.sign(values[nz]) * np.exp(np.log(np.abs(values[nz])) - log_s)
+    return out
+
+
 def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, box: tuple[slice, slice],
            depth: int, guess: np.ndarray) -> _Piece:
     """The band of component ``k`` within ``depth`` steps of its interface, cropped, with Dirichlet data
@@ -159,11 +168,10 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
     log_s = float(known[data].max())
     values = np.where(data, np.exp(np.where(data, known - log_s, 0.0)), 0.0)
     g = problem.edge_values()
-    scale = np.exp(-log_s)
-    ghost = {"left": g["left"][rs] * scale if cs.start == 0 else np.zeros(rs.stop - rs.start),
-             "right": g["right"][rs] * scale if cs.stop == nx else np.zeros(rs.stop - rs.start),
-             "bottom": g["bottom"][cs] * scale if rs.start == 0 else np.zeros(cs.stop - cs.start),
-             "top": g["top"][cs] * scale if rs.stop == ny else np.zeros(cs.stop - cs.start)}
+    ghost = {"left": rescaled(g["left"][rs], log_s) if cs.start == 0 else np.zeros(rs.stop - rs.start),
+             "right": rescaled(g["right"][rs], log_s) if cs.stop == nx else np.zeros(rs.stop - rs.start),
+             "bottom": rescaled(g["bottom"][cs], log_s) if rs.start == 0 else np.zeros(cs.stop - cs.start),
+             "top": rescaled(g["top"][cs], log_s) if rs.stop == ny else np.zeros(cs.stop - cs.start)}
     local = GridProblem(problem.cx[rs, cs.start:cs.stop + 1], problem.cy[rs.start:rs.stop + 1, cs], ~band,
                         values, np.zeros(band.shape, bool), ghost)
     g0 = guess[rs, cs]

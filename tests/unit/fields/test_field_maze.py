@@ -127,3 +127,32 @@ def test_incremental_update_on_the_maze_keeps_guidance_everywhere(studies):
         change = np.abs(sol.log_u[box][inside] - full.log_u[box][inside]).max()
         assert change > 1.0 and err < 0.3 * change
 
+
+
+def test_a_maze_spanning_hundreds_of_orders_to_the_domain_edge(tmp_path):
+    """1-cell corridors and no border wall: U spans over 700 orders (exp(-log U) overflows), the free
+    cells touch the domain edge (the rescaled pieces carry the edge's ghost data) -- every free cell has
+    a finite log U equal to the direct solve's, ascent reaches the target, and an obstacle added where
+    U is below 1e-308 re-solves locally with guidance everywhere."""
+    from cosim.fields.mazes import maze_occupancy
+
+    occ = maze_occupancy(30, 1, 2, seed=5)[2:-2, 2:-2]
+    n = occ.shape[0]
+    np.save(tmp_path / "m.npy", occ)
+    ws = Workspace(WorkspaceSpec(extent=[0, n, 0, n], resolution=0.5, start=[n - 0.5, n - 0.5], target=[0.5, 0.5],
+                                 map={"file": str(tmp_path / "m.npy"), "extent": [0, n, 0, n], "kind": "occupancy"}),
+                   source="deep")
+    with np.errstate(over="raise", invalid="raise"):  # no overflow, no 0 * inf
+        lu = solve(ws, SolverSpec(backend="direct"))
+        mg = solve(ws, SolverSpec(backend="multigrid"))
+    free = ~mg.problem.fixed
+    assert free[:, 0].any() and lu.log_u[free].min() / np.log(10) < -700  # measured: 757 orders
+    assert np.isfinite(mg.log_u[free]).all() and np.isfinite(lu.log_u[free]).all()
+    assert np.abs(mg.log_u[free] - lu.log_u[free]).max() < 1e-6  # measured 1.1e-7 (8 stages; bound 1e-4 per stage)
+    assert ascent_reaches_target(ws, mg.log_u)
+    far = np.argwhere(free & (lu.log_u < -720 * np.log(10)) & (np.arange(n * 2)[None, :] > 4))[0]
+    shape = Circle(type="circle", center=(float(ws.x[far[1]]), float(ws.y[far[0]])), radius=0.3)
+    with np.errstate(over="raise", invalid="raise"):
+        local, _ = add_obstacle(lu, shape)
+    free2 = ~local.problem.fixed
+    assert np.isfinite(local.log_u[free2]).all() and ascent_reaches_target(ws.with_obstacle(shape), local.log_u)
