@@ -131,7 +131,8 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
     t, sol = best(lambda: solve(ws, spec), repeats)
     free = ~sol.problem.fixed
     flat = int((~np.isfinite(sol.log_u[free])).sum()) if sol.log_u is not None else 0
-    mem = measured(kind, n)["peak"] if memory else 0  # the same solve alone in a fresh process
+    fresh = measured(kind, n) if memory else None  # the same solve alone in a fresh process
+    mem = fresh["peak"] if memory else 0
     base = baselines(sol.problem, method, with_splu and int(free.sum()) <= SPLU_MAX)
     name = f"{kind} {ws.nx}^2 {method}"
     extra = f", peak resident memory {mem / 2**30:.2f} GB in a fresh process" if memory else ""
@@ -143,6 +144,11 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
         lines.append(f"{name} solve [s]: ours {t:.4g} vs {k} {v[0]:.4g} = {v[0] / t:.2f}x")
     if memory:
         lines.append(f"{name} peak memory [GB]: ours {mem / 2**30:.3g} vs target 1.5 = {1.5 * 2**30 / mem:.2f}x")
+        huge = measured(kind, n, huge_pages=True)["seconds"]
+        print(f"{name}: first solve in a fresh process {fresh['seconds']:.3f} s, {huge:.3f} s with numpy's "
+              "huge-page advice on")
+        lines.append(f"{name} first solve in a fresh process [s]: ours {fresh['seconds']:.4g} vs numpy huge-page "
+                     f"advice on {huge:.4g} = {huge / fresh['seconds']:.2f}x")
     return t
 
 
@@ -206,15 +212,17 @@ def one_solve(kind: str, n: int, command: bool = False) -> dict:
             "flat": int((~np.isfinite(sol.log_u[free])).sum()), "note": sol.info.note}
 
 
-def measured(kind: str, n: int, command: bool = False) -> dict:
-    """:func:`one_solve` in a fresh process (the peak memory of that solve alone)."""
+def measured(kind: str, n: int, command: bool = False, huge_pages: bool = False) -> dict:
+    """:func:`one_solve` in a fresh process (the peak memory of that solve alone); ``huge_pages``: with
+    numpy's transparent-huge-page advice kept on (``COSIM_HUGE_PAGES=on``, see cosim.fields.hugepages)."""
     import json
     import subprocess
     import sys
 
     # the workspace check budgets cosim.limits.BYTES_PER_CELL (5 GiB at 4096^2), over a quarter of the
     # available memory on a smaller machine: allow 16 GiB unless set, and report the measured peak
-    env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(16 << 30))}
+    env = {**os.environ, "COSIM_MAX_MEMORY": os.environ.get("COSIM_MAX_MEMORY", str(16 << 30)),
+           "COSIM_HUGE_PAGES": "on" if huge_pages else "off"}
     out = subprocess.run([sys.executable, __file__, "--one", kind, str(n)] + ["command"] * command,
                          capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])

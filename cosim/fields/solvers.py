@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field as PydField
 from cosim.progress import notice, working
 
 from .errors import FieldError
+from .hugepages import no_huge_pages
 from .multigrid import SolveInfo, solve_multigrid
 from .problem import GridProblem, assemble
 from .workspace import Point, Shape, Workspace
@@ -220,11 +221,12 @@ def dirichlet_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, backe
 
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     """Solve the BVP named by ``spec.method`` on ``ws`` (kernels compiled first, outside the solve time; a
-    solve over 2 s shows its elapsed time on stderr)."""
+    solve over 2 s shows its elapsed time on stderr; numpy's huge-page advice off, see
+    :mod:`cosim.fields.hugepages`)."""
     from .kernels import ensure_compiled
 
     ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)" where progress shows
-    with working(f"solving field {ws.source} ({spec.method}, {ws.nx}x{ws.ny} cells)"):
+    with working(f"solving field {ws.source} ({spec.method}, {ws.nx}x{ws.ny} cells)"), no_huge_pages():
         solution = _solve(ws, spec)
     info = solution.info
     log.info("%s: %s on %dx%d cells in %.3f s (%s, %d iterations)", ws.source, spec.method, ws.nx, ws.ny,
