@@ -214,7 +214,7 @@ def one_solve(kind: str, n: int, command: bool = False) -> dict:
 
 def measured(kind: str, n: int, command: bool = False, huge_pages: bool = False) -> dict:
     """:func:`one_solve` in a fresh process (the peak memory of that solve alone); ``huge_pages``: with
-    numpy's transparent-huge-page advice kept on (``COSIM_HUGE_PAGES=on``, see cosim.fields.hugepages)."""
+    numpy's transparent-huge-page advice kept on (``COSIM_HUGE_PAGES=on``, see cosim.hugepages)."""
     import json
     import subprocess
     import sys

@@ -105,9 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     sub = _Parser(prog=f"cosim {name}", description=helptext, parents=[_output_options()])
     module.add_arguments(sub)
     args = sub.parse_args(rest)
+    from cosim.hugepages import no_huge_pages
     from cosim.progress import cli_session
 
-    with cli_session(-1 if args.quiet else args.verbose, args.progress):
+    with cli_session(-1 if args.quiet else args.verbose, args.progress), no_huge_pages():
         try:
             return int(module.run(args) or 0)
         except user_errors() as exc:

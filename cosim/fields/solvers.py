@@ -31,7 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field as PydField
 from cosim.progress import notice, working
 
 from .errors import FieldError
-from .hugepages import no_huge_pages
+from cosim.hugepages import no_huge_pages
 from .multigrid import SolveInfo, solve_multigrid
 from .problem import GridProblem, assemble
 from .workspace import Point, Shape, Workspace
@@ -222,7 +222,7 @@ def dirichlet_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, backe
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     """Solve the BVP named by ``spec.method`` on ``ws`` (kernels compiled first, outside the solve time; a
     solve over 2 s shows its elapsed time on stderr; numpy's huge-page advice off, see
-    :mod:`cosim.fields.hugepages`)."""
+    :mod:`cosim.hugepages`)."""
     from .kernels import ensure_compiled
 
     ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)" where progress shows

@@ -4,7 +4,7 @@ memory where THP defrag is "madvise": 7.9 s against 2.45 s for a first 2048^2 so
 import numpy as np
 
 from cosim.fields import SolverSpec, Workspace, WorkspaceSpec, solve, solvers
-from cosim.fields.hugepages import _setter, no_huge_pages
+from cosim.hugepages import _setter, no_huge_pages
 
 
 def state() -> bool:
@@ -46,5 +46,21 @@ def test_solve_runs_without_the_advice(monkeypatch):
         sol = solve(ws, SolverSpec())
         assert seen == [False] and state() is True
         assert np.isfinite(sol.log_u[~sol.problem.fixed]).all()
+    finally:
+        switch(original)
+
+
+def test_cli_commands_run_without_the_advice(monkeypatch):
+    import cosim.fields.command as command
+    from cosim.cli import main
+
+    monkeypatch.delenv("COSIM_HUGE_PAGES", raising=False)
+    seen = []
+    monkeypatch.setattr(command, "run", lambda args: seen.append(state()) or 0)
+    switch = _setter()
+    original = switch(True)
+    try:
+        assert main(["field", "anything.yaml"]) == 0
+        assert seen == [False] and state() is True
     finally:
         switch(original)

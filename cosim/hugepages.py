@@ -1,4 +1,4 @@
-"""Field solves run with numpy's transparent-huge-page advice off.
+"""Field solves and CLI commands run with numpy's transparent-huge-page advice off.
 
 numpy advises the kernel to back every array of 4 MB or more with transparent huge pages
 (``madvise(MADV_HUGEPAGE)``).  Where the kernel's THP ``defrag`` setting is ``madvise`` (a
@@ -6,7 +6,8 @@ common default), the first touch of such an array may compact memory synchronous
 multigrid allocates its levels and work vectors fresh for every solve, so a single solve
 in a fresh process -- what ``cosim field`` and every study run do -- pays for it: measured
 on the 2-core CI machine, the first 2048^2 multigrid solve in a process took 7.9 s with the
-advice and 2.45 s without (later solves 2.5 s either way).  ``COSIM_HUGE_PAGES=on`` keeps
+advice and 2.45 s without (later solves 2.5 s either way).  ``cosim.fields.solve`` and every
+``cosim`` command turn the advice off while they run.  ``COSIM_HUGE_PAGES=on`` keeps
 numpy's advice (for machines where huge pages come cheap).
 """
 
