@@ -144,11 +144,16 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
         lines.append(f"{name} solve [s]: ours {t:.4g} vs {k} {v[0]:.4g} = {v[0] / t:.2f}x")
     if memory:
         lines.append(f"{name} peak memory [GB]: ours {mem / 2**30:.3g} vs target 1.5 = {1.5 * 2**30 / mem:.2f}x")
-        huge = measured(kind, n, huge_pages=True)["seconds"]
-        print(f"{name}: first solve in a fresh process {fresh['seconds']:.3f} s, {huge:.3f} s with numpy's "
-              "huge-page advice on")
-        lines.append(f"{name} first solve in a fresh process [s]: ours {fresh['seconds']:.4g} vs numpy huge-page "
-                     f"advice on {huge:.4g} = {huge / fresh['seconds']:.2f}x")
+        # alternated, as the cost of huge pages depends on how fragmented the machine's memory is (a process
+        # that just freed a lot leaves contiguous memory behind for the next one)
+        runs = {on: [] for on in (True, False)}
+        for on in (True, False, True, False):
+            runs[on].append(measured(kind, n, huge_pages=on)["seconds"])
+        off, on = (float(np.mean(runs[k])) for k in (False, True))
+        print(f"{name}: first solve in a fresh process {off:.3f} s, {on:.3f} s with numpy's huge-page advice on "
+              f"(means of {', '.join(f'{t:.2f}' for t in runs[False])} and {', '.join(f'{t:.2f}' for t in runs[True])} s)")
+        lines.append(f"{name} first solve in a fresh process [s]: ours {off:.4g} vs numpy huge-page advice on "
+                     f"{on:.4g} = {on / off:.2f}x")
     return t
 
 
