@@ -1,0 +1,41 @@
+"""The multigrid's restriction is the transpose of its prolongation (<P e_c, r> = <e_c, R r>), on a maze
+whose link-aware interpolation skips walls inside coarse cells and on a cluttered map."""
+
+import numpy as np
+import pytest
+
+from cosim.fields import SolverSpec, Workspace, WorkspaceSpec
+from cosim.fields import multigrid as mgmod
+from cosim.fields.solvers import build_problem
+
+
+def workspaces(studies):
+    import yaml
+
+    data = yaml.safe_load((studies / "maze.yaml").read_text())["workspace"]
+    yield Workspace(WorkspaceSpec(**{**data, "resolution": 0.25}), base=studies, source="maze")
+    rng = np.random.default_rng(1)
+    obstacles = [{"type": "circle", "center": rng.uniform(0.1, 0.9, 2).tolist(), "radius": float(rng.uniform(0.01, 0.05))}
+                 for _ in range(30)]
+    yield Workspace(WorkspaceSpec(extent=[0, 1, 0, 1], resolution=1 / 301, target=[0.95, 0.95], start=[0.03, 0.03],
+                                  obstacles=[o for o in obstacles if np.hypot(*(np.array(o["center"]) - 0.95)) > 0.1]))
+
+
+@pytest.mark.parametrize("method", ["dirichlet", "neumann"])
+def test_restriction_is_the_transpose_of_the_prolongation(studies, method):
+    rng = np.random.default_rng(0)
+    for ws in workspaces(studies):
+        mg = mgmod.MultigridPreconditioner(build_problem(ws, SolverSpec(method=method)))
+        assert len(mg.levels) >= 3
+        for fine, coarse in zip(mg.levels, mg.levels[1:]):
+            for parallel in (0, 1):
+                r = np.where(fine.free != 0, rng.normal(size=fine.free.shape), 0.0)
+                ec = np.where(coarse.free != 0, rng.normal(size=coarse.free.shape), 0.0)
+                pe = np.zeros(fine.free.shape)
+                mgmod._PROLONG[parallel](ec, pe, fine.inv_w, fine.links, fine.ptr, fine.runs)
+                rc = np.full(coarse.free.shape, np.nan)  # stale values must not survive
+                mgmod._RESTRICT[parallel](r, rc, fine.inv_w, fine.links, coarse.ptr, coarse.runs)
+                free_c = coarse.free != 0
+                assert np.isfinite(rc[free_c]).all()
+                lhs, rhs = float((pe * r).sum()), float((ec[free_c] * rc[free_c]).sum())
+                assert abs(lhs - rhs) <= 1e-12 * (np.abs(pe * r).sum() + 1.0)
