@@ -26,6 +26,7 @@ blend keeps pointing inward and every streamline ends at X_T itself.
 from __future__ import annotations
 
 import json
+import logging
 import pathlib
 from typing import Callable
 
@@ -41,6 +42,8 @@ from .solvers import GridSolution, solve
 from .spec import (CenterlineFieldSpec, FieldSpec, FormulaFieldSpec, GridFieldSpec, GuidanceSpec,
                    PointFieldSpec)
 from .workspace import Workspace
+
+log = logging.getLogger(__name__)
 
 
 class Field:
@@ -282,10 +285,28 @@ def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSp
                  direction=direction)
 
 
+def warn_narrow(ws: Workspace) -> int:
+    """Warn (log) when free cells are reached only through passages narrower than
+    :data:`~cosim.fields.workspace.NARROW` cells: there the spline's gradient paths can stall
+    (measured on mazes: 16-35 of 40 paths with 1-2-cell corridors, none from 3 cells on), though
+    the grid's discrete ascent still reaches the target.  Returns the number of such cells."""
+    from .workspace import NARROW
+
+    narrow = ws.narrow_cells()
+    n = int(narrow.sum())
+    if n:
+        i, j = np.argwhere(narrow)[0]
+        log.warning("%s: %d free cells are reached from the target only through passages narrower than %d cells "
+                    "(e.g. at (%.6g, %.6g)); the guidance (a C2 spline over 4 x 4 cells) can stall there: use a "
+                    "resolution of at most %.6g", ws.source, n, NARROW, ws.x[j], ws.y[i], min(ws.hx, ws.hy) / 2)
+    return n
+
+
 def build_field(spec, base: pathlib.Path | None = None, source: str = "field") -> Field:
     """A :class:`Field` from a validated spec."""
     if isinstance(spec, GridFieldSpec):
         ws = Workspace(spec.workspace, base=base, source=source)
+        warn_narrow(ws)
         return grid_field(solve(ws, spec.solver), spec.name, spec.guidance, spec)
     if isinstance(spec, PointFieldSpec):
         return point_field(spec)

@@ -32,6 +32,8 @@ from pydantic import BaseModel, ConfigDict, Field as PydField, field_validator, 
 from .errors import FieldError
 
 Point = tuple[float, float]
+NARROW = 3  # passages narrower than this many cells can stall the guidance spline's gradient paths (measured)
+NARROW_REGION = 9  # ... counted in regions of at least this many cells (not a notch of a cell or two)
 
 
 class _Strict(BaseModel):
@@ -303,6 +305,41 @@ class Workspace:
         """Free cells connected to the target."""
         labels = self.components()
         return labels == labels[self.cell_of(self.target)]
+
+    def narrow_cells(self) -> np.ndarray:
+        """Free cells connected to the target only through passages narrower than ``NARROW`` cells
+        (in regions of at least ``NARROW_REGION`` cells): where the guidance spline, a convex
+        combination of 4 x 4 cells with the walls filled below, can stall its gradient paths.
+
+        The free space is eroded by one cell (4-neighbours; the domain edge is a wall); the
+        eroded part nearest the target, grown back by one cell, is what wide passages reach."""
+        from scipy import ndimage
+
+        free = self.reachable() & ~self.blocked
+        cross = ndimage.generate_binary_structure(2, 1)
+        core = ndimage.binary_erosion(free, structure=cross, border_value=0)
+        if not core.any():
+            narrow = free
+        else:
+            labels, _ = ndimage.label(core, structure=cross)
+            ti, tj = self.cell_of(self.target)
+            r = 2
+            while True:  # the core cell nearest the target, searched in growing boxes around it
+                box = (slice(max(ti - r, 0), ti + r + 1), slice(max(tj - r, 0), tj + r + 1))
+                cells = np.argwhere(core[box])
+                if cells.size:
+                    break
+                r *= 2
+            cells += (box[0].start, box[1].start)
+            nearest = cells[np.argmin((cells[:, 0] - ti) ** 2 + (cells[:, 1] - tj) ** 2)]
+            wide = ndimage.binary_dilation(labels == labels[tuple(nearest)], structure=cross) & free
+            narrow = free & ~wide
+        labels, n = ndimage.label(narrow, structure=cross)
+        if n == 0:
+            return narrow
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        return sizes[labels] >= NARROW_REGION
 
     def with_target(self, target) -> "Workspace":
         """A copy with the target at ``target`` (checked to be in free space)."""

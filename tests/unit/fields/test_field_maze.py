@@ -156,3 +156,35 @@ def test_a_maze_spanning_hundreds_of_orders_to_the_domain_edge(tmp_path):
         local, _ = add_obstacle(lu, shape)
     free2 = ~local.problem.fixed
     assert np.isfinite(local.log_u[free2]).all() and ascent_reaches_target(ws.with_obstacle(shape), local.log_u)
+
+
+@pytest.mark.parametrize("corridor, wall, narrow", [(2, 1, True), (1, 2, True), (3, 1, False), (4, 2, False)])
+def test_passages_narrower_than_three_cells_are_warned_about(tmp_path, caplog, corridor, wall, narrow):
+    """Gradient paths of the guidance spline (4 x 4 cells) stall in 1-2-cell corridors (measured: 16-35 of
+    40 paths, none from 3 cells on): building such a field warns, naming a cell; 3-cell corridors do not,
+    and there every sampled path reaches the target."""
+    import logging
+
+    from cosim.fields.block import build_field
+    from cosim.fields.mazes import maze_occupancy
+    from cosim.fields.spec import GridFieldSpec
+
+    occ = maze_occupancy(8, corridor, wall, seed=7)
+    n = occ.shape[0]
+    np.save(tmp_path / "m.npy", occ)
+    spec = GridFieldSpec(type="grid", name="f", workspace={
+        "extent": [0, n, 0, n], "resolution": 1.0, "target": [wall + 0.5, wall + 0.5],
+        "map": {"file": str(tmp_path / "m.npy"), "extent": [0, n, 0, n], "kind": "occupancy"}})
+    with caplog.at_level(logging.WARNING, logger="cosim.fields.block"):
+        field = build_field(spec, source="narrow.yaml")
+    warned = [r.getMessage() for r in caplog.records if "narrower than 3 cells" in r.getMessage()]
+    free = ~field.workspace.blocked
+    if narrow:
+        assert len(warned) == 1 and warned[0].startswith("narrow.yaml: ")
+        assert field.workspace.narrow_cells().sum() > 0.9 * free.sum()  # all but the target's corner
+        return
+    assert not warned and field.workspace.narrow_cells().sum() == 0
+    cells = np.argwhere(free)[:: max(1, int(free.sum()) // 40)]
+    starts = np.column_stack([field.workspace.x[cells[:, 1]], field.workspace.y[cells[:, 0]]])
+    ends = np.array([p[-1] for p in gradient_paths(field, starts)])
+    assert np.all(np.linalg.norm(ends - field.target, axis=1) <= 2.0)
