@@ -20,10 +20,10 @@ below that its guidance is flat.  Rescaling per sub-domain resolves all of it:
    stays below ~1/CUT_MARGIN relative.  ``depth`` adapts (``BAND_FACTOR`` x the depth accepted in
    the last stage -- for the first, whole-grid stage, the steps from the target -- doubled
    when a band is accepted through), so the total work is a few full solves however long the
-   maze, and an open map whose U decays slowly needs no band at all.  On a large grid the first
-   stage is a band too, ``FIRST_DEPTH`` x sqrt(free cells) steps around the data, unless that
-   band would hold nearly every cell: a whole-grid first stage of a 980^2 maze accepted 7 % of
-   it at the cost of a full solve (0.6 -> 0.3 s measured).
+   maze, and an open map whose U decays slowly needs no band at all.  On a large grid whose free
+   cells lie mostly (``FIRST_CUT``) beyond ``FIRST_DEPTH`` x sqrt(free cells) steps of the data
+   -- a maze -- the first stage is such a band too: a whole-grid first stage of the 980^2 maze
+   accepted 7 % of it at the cost of a full solve (0.6 -> 0.3 s measured).
 
 Why this is the harmonic field: each stage solves the discrete Laplace equation of the
 full problem restricted to Omega_k with the exact interface condition (the values of its
