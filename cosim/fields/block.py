@@ -31,6 +31,7 @@ import pathlib
 from typing import Callable
 
 import casadi as ca
+import numba
 import numpy as np
 from pydantic import TypeAdapter, ValidationError
 from scipy import ndimage
@@ -178,6 +179,28 @@ def wall_fill(values: np.ndarray, free: np.ndarray, lower: bool, penalty: float)
     return np.where(free, values, sign * (m - penalty))
 
 
+@numba.njit(cache=True)
+def _spline_gradient(c, tx0, ty0, hx, hy, p, out):  # pragma: no cover - compiled
+    """Gradient of the cubic B-spline with uniform knots tx0 + k hx, ty0 + k hy and coefficients
+    c[y, x] at the points p (inside the padded knot span)."""
+    nyc, nxc = c.shape
+    for q in range(p.shape[0]):
+        fx, fy = (p[q, 0] - tx0) / hx, (p[q, 1] - ty0) / hy
+        m, n = min(max(int(np.floor(fx)), 3), nxc - 1), min(max(int(np.floor(fy)), 3), nyc - 1)
+        u, v = fx - m, fy - n
+        bu = ((1 - u) ** 3 / 6, (3 * u ** 3 - 6 * u ** 2 + 4) / 6, (-3 * u ** 3 + 3 * u ** 2 + 3 * u + 1) / 6, u ** 3 / 6)
+        bv = ((1 - v) ** 3 / 6, (3 * v ** 3 - 6 * v ** 2 + 4) / 6, (-3 * v ** 3 + 3 * v ** 2 + 3 * v + 1) / 6, v ** 3 / 6)
+        du = (-(1 - u) ** 2 / 2, (3 * u ** 2 - 4 * u) / 2, (-3 * u ** 2 + 2 * u + 1) / 2, u ** 2 / 2)
+        dv = (-(1 - v) ** 2 / 2, (3 * v ** 2 - 4 * v) / 2, (-3 * v ** 2 + 2 * v + 1) / 2, v ** 2 / 2)
+        gx = gy = 0.0
+        for b in range(4):
+            for a in range(4):
+                w = c[n - 3 + b, m - 3 + a]
+                gx += w * du[a] * bv[b]
+                gy += w * bu[a] * dv[b]
+        out[q, 0], out[q, 1] = gx / hx, gy / hy
+
+
 class GridSpline:
     """Cubic B-spline with the (padded, wall-filled) cell values as coefficients.
 
@@ -204,8 +227,13 @@ class GridSpline:
         return np.column_stack([np.clip(points[:, 0], x0, x1), np.clip(points[:, 1], y0, y1)])
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
-        p = self.clamp(points)
-        return np.column_stack([self._nd(p, nu=(1, 0)), self._nd(p, nu=(0, 1))])
+        """(ds/dx, ds/dy) at ``points`` (clamped to the extent), by the uniform cubic B-spline basis on
+        each point's 4 x 4 coefficients (compiled: a path follower calls this per step, where
+        scipy's NdBSpline costs ~50 us per call; the same values to roundoff, tested)."""
+        p = self.clamp(np.asarray(points, float))
+        out = np.empty((len(p), 2))
+        _spline_gradient(self.coefficients, self.tx[0], self.ty[0], self.ws.hx, self.ws.hy, p, out)
+        return out
 
     def casadi(self, name: str) -> tuple[ca.MX, ca.MX, ca.MX]:
         """(x, y, s(x, y)) as MX, inputs clamped to the extent."""

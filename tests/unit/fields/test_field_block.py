@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.fields import FieldError, load_field
+from cosim.fields import FieldError, SolverSpec, Workspace, WorkspaceSpec, load_field, solve
 from cosim.fields.block import grid_spline
 from cosim.fields.command import run
 
@@ -218,3 +218,27 @@ def test_field_plot_has_units_labelled_contours_and_the_legend_off_the_workspace
     legend = ax.get_legend().get_window_extent()
     assert legend.y1 <= ax.get_window_extent().y0  # entirely below the workspace
     plt.close(ax.figure)
+
+
+def test_compiled_spline_gradient_matches_scipy_and_casadi(studies):
+    """GridSpline.gradient (compiled uniform-knot de Boor) against scipy's NdBSpline derivative and the
+    block's CasADi B-spline on the maze, inside, on and beyond the extent (clamped)."""
+    import casadi as ca
+
+    ws = Workspace(WorkspaceSpec(**{**yaml.safe_load((studies / "maze.yaml").read_text())["workspace"],
+                                    "resolution": 0.5}), base=studies)
+    spline = grid_spline(solve(ws, SolverSpec()))
+    rng = np.random.default_rng(3)
+    pts = np.vstack([rng.uniform(-2, 51, (3000, 2)), [[0, 0], [49, 49], [0, 49], [49, 0], [24.5, 24.5]]])
+    got = spline.gradient(pts)
+    p = spline.clamp(pts)
+    scipy_g = np.column_stack([spline._nd(p, nu=(1, 0)), spline._nd(p, nu=(0, 1))])
+    x, y, s = spline.casadi("check")
+    grad = ca.Function("g", [x, y], [ca.gradient(s, x), ca.gradient(s, y)])
+    casadi_g = np.column_stack([np.asarray(v).ravel() for v in grad(pts[:, 0], pts[:, 1])])
+    scale = np.abs(scipy_g).max()
+    assert np.abs(got - scipy_g).max() <= 1e-13 * scale  # measured 6e-16 relative
+    # CasADi differentiates its clamp fmin/fmax at a tie by halves: compare strictly inside the extent
+    inside = (pts[:, 0] > 0) & (pts[:, 0] < 49) & (pts[:, 1] > 0) & (pts[:, 1] < 49)
+    assert inside.sum() > 2000
+    assert np.abs(got - casadi_g)[inside].max() <= 1e-12 * scale
