@@ -35,7 +35,6 @@ import numba
 import numpy as np
 from pydantic import TypeAdapter, ValidationError
 from scipy import ndimage
-from scipy.interpolate import NdBSpline
 
 from .errors import FieldError
 from .formula import ExpressionError, parse_expression
@@ -220,7 +219,6 @@ class GridSpline:
         ky, kx = coefficients.shape
         self.tx = ws.x[0] + ws.hx * (np.arange(kx + 4) - 2 - self.PAD)
         self.ty = ws.y[0] + ws.hy * (np.arange(ky + 4) - 2 - self.PAD)
-        self._nd = NdBSpline((self.tx, self.ty), coefficients.T, 3)
 
     def clamp(self, points: np.ndarray) -> np.ndarray:
         x0, x1, y0, y1 = self.ws.extent

@@ -232,7 +232,10 @@ def test_compiled_spline_gradient_matches_scipy_and_casadi(studies):
     pts = np.vstack([rng.uniform(-2, 51, (3000, 2)), [[0, 0], [49, 49], [0, 49], [49, 0], [24.5, 24.5]]])
     got = spline.gradient(pts)
     p = spline.clamp(pts)
-    scipy_g = np.column_stack([spline._nd(p, nu=(1, 0)), spline._nd(p, nu=(0, 1))])
+    from scipy.interpolate import NdBSpline
+
+    nd = NdBSpline((spline.tx, spline.ty), spline.coefficients.T, 3)
+    scipy_g = np.column_stack([nd(p, nu=(1, 0)), nd(p, nu=(0, 1))])
     x, y, s = spline.casadi("check")
     grad = ca.Function("g", [x, y], [ca.gradient(s, x), ca.gradient(s, y)])
     casadi_g = np.column_stack([np.asarray(v).ravel() for v in grad(pts[:, 0], pts[:, 1])])
