@@ -171,7 +171,8 @@ def _status(key: str) -> int | None:
 
 def _field_command(kind: str, n: int):
     """What ``cosim field`` does with the map: load and solve the field, write V.npy, the gradient path and
-    the plot (into a temporary folder); returns the solution."""
+    the plot (into a temporary folder), then build the field's CasADi function as a study run does (the
+    command itself never needs it); returns the solution."""
     import contextlib
     import io
 
@@ -182,6 +183,7 @@ def _field_command(kind: str, n: int):
                         "solver": {"method": "dirichlet", "backend": "multigrid"}})
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
         _solve_and_write(field, pathlib.Path(tmp), no_plot=False)
+    field.function.map(2)([0.5, 0.6], [0.5, 0.6])  # the CasADi spline and its derivatives (a study's field block)
     return field.solution
 
 

@@ -16,9 +16,10 @@ MAX_STEPS = 10**8  # communication steps of one run
 MAX_SUBSTEPS = 10_000  # integrator steps per communication step (fused path, model blocks)
 MAX_GRID_CELLS = 1 << 26  # cells of one field grid (8192 x 8192), before the memory estimate
 BYTES_PER_VALUE = 8 * 3  # a recorded float: the rows, the frame, the copy a writer makes
-# what `cosim field` takes per grid cell: the rescaled multigrid solve, the gradient path, V.npy and the
-# plot; measured 215-227 B/cell (cluttered and maze maps, 384^2 to 768^2) and 211 B/cell at 4096^2 (maze,
-# 3.95 GB peak with the interpreter), tests/unit/fields/test_field_memory.py; 1.4x that for other maps
+# what a grid field takes per cell: the rescaled multigrid solve, the gradient path, V.npy and the plot
+# (`cosim field`) and the CasADi function a study's field block builds; measured 210 B/cell (cluttered,
+# 384^2 to 768^2; 182 without the CasADi function) and 211 B/cell at 4096^2 (maze, 3.95 GB peak with the
+# interpreter, last session), tests/unit/fields/test_field_memory.py; 1.5x that for other maps
 BYTES_PER_CELL = 320
 
 

@@ -62,18 +62,26 @@ class Field:
     ``solution.log_u``; for "has the robot arrived" use the distance to ``target``.
     """
 
-    def __init__(self, name: str, function: ca.Function, guidance: GuidanceSpec,
+    def __init__(self, name: str, function: ca.Function | Callable[[], ca.Function], guidance: GuidanceSpec,
                  target: np.ndarray | None = None, workspace: Workspace | None = None,
                  solution: GridSolution | None = None, spec: object = None,
                  direction: Callable[[np.ndarray], np.ndarray] | None = None):
         self.name = name
         self._direction = direction
-        self.function = function
+        self._function = function if isinstance(function, ca.Function) else None
+        self._make_function = None if self._function is not None else function
         self.guidance = guidance
         self.target = None if target is None else np.asarray(target, float)
         self.workspace = workspace
         self.solution = solution
         self.spec = spec
+
+    @property
+    def function(self) -> ca.Function:
+        """(x, y) -> (V, gx, gy) as a CasADi Function (a grid field builds it on first use)."""
+        if self._function is None:
+            self._function = self._make_function()
+        return self._function
 
     @property
     def start(self) -> np.ndarray | None:
@@ -94,7 +102,7 @@ class Field:
         return tuple(np.asarray(o).ravel() for o in out)
 
     def __repr__(self) -> str:
-        return f"Field({self.name!r}, {self.function})"
+        return f"Field({self.name!r}, {self.function})" if self._function is not None else f"Field({self.name!r})"
 
 
 def _guided(name: str, x, y, V, raw_x, raw_y, grad_x, grad_y, target, g: GuidanceSpec,
@@ -286,21 +294,23 @@ def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSp
     :class:`cosim.blocks.field_block.MovingTargetFieldBlock` re-solves when xt, yt leave that cell)."""
     ws = solution.workspace
     spline = grid_spline(solution)
-    x, y, s = spline.casadi(name)
-    dsx, dsy = ca.gradient(s, x), ca.gradient(s, y)
     h = max(ws.hx, ws.hy)
     sign = 1.0 if solution.log_u is not None else -1.0  # grad log U, or -grad V: the descent direction
-    extra = (("xt", ca.MX.sym("xt")), ("yt", ca.MX.sym("yt"))) if moving_target else ()
-    target = (extra[0][1], extra[1][1]) if moving_target else ws.target
-    raw_x, raw_y, w = sink_blend(ca, (x, y), (sign * dsx, sign * dsy), target, h)
-    if solution.log_u is not None:
-        U = ca.exp(s)
-        V, gx, gy = 1 - U, U * dsx, U * dsy
-    else:
-        V, gx, gy = s, -dsx, -dsy
-    speed = ca.sqrt(gx ** 2 + gy ** 2)
-    grad_x, grad_y = (1 - w) * gx + w * speed * raw_x, (1 - w) * gy + w * speed * raw_y  # eq 2, sink at X_T
-    function = _guided(name, x, y, V, raw_x, raw_y, grad_x, grad_y, target, guidance, extra)
+
+    def function() -> ca.Function:  # built on first use: CasADi's spline derivatives of 2048^2 cells take 3 s
+        x, y, s = spline.casadi(name)
+        dsx, dsy = ca.gradient(s, x), ca.gradient(s, y)
+        extra = (("xt", ca.MX.sym("xt")), ("yt", ca.MX.sym("yt"))) if moving_target else ()
+        target = (extra[0][1], extra[1][1]) if moving_target else ws.target
+        raw_x, raw_y, w = sink_blend(ca, (x, y), (sign * dsx, sign * dsy), target, h)
+        if solution.log_u is not None:
+            U = ca.exp(s)
+            V, gx, gy = 1 - U, U * dsx, U * dsy
+        else:
+            V, gx, gy = s, -dsx, -dsy
+        speed = ca.sqrt(gx ** 2 + gy ** 2)
+        grad_x, grad_y = (1 - w) * gx + w * speed * raw_x, (1 - w) * gy + w * speed * raw_y  # eq 2, sink at X_T
+        return _guided(name, x, y, V, raw_x, raw_y, grad_x, grad_y, target, guidance, extra)
 
     def direction(p: np.ndarray) -> np.ndarray:
         g = sign * spline.gradient(p)

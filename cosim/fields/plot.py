@@ -10,6 +10,21 @@ from matplotlib.axes import Axes
 from .block import Field
 
 
+IMAGE_CELLS = 1024  # obstacle and cost-map images are pooled to at most this many cells per axis
+
+
+def pooled(image: np.ndarray, reduce=np.max) -> np.ndarray:
+    """``image`` reduced over k x k blocks (``reduce``: max keeps a one-cell wall visible) to at most
+    ``IMAGE_CELLS`` per axis: a figure has about a thousand pixels across, and matplotlib resampling
+    a 2048^2 image took 5 s of a 22 s ``cosim field``."""
+    k = -(-max(image.shape) // IMAGE_CELLS)
+    if k <= 1:
+        return image
+    ny, nx = image.shape
+    pad = np.pad(image, ((0, -ny % k), (0, -nx % k)), mode="edge")
+    return reduce(reduce(pad.reshape(pad.shape[0] // k, k, pad.shape[1] // k, k), axis=3), axis=1)
+
+
 def plot_field(field: Field, ax: Axes | None = None, path: np.ndarray | None = None,
                extent: tuple[float, float, float, float] | None = None, levels: int = 25,
                density: float = 1.2, samples: int = 80, unit: str = "m") -> Axes:
@@ -35,7 +50,7 @@ def plot_field(field: Field, ax: Axes | None = None, path: np.ndarray | None = N
     pts = np.column_stack([xx.ravel(), yy.ravel()])
     blocked = np.zeros(len(pts), bool) if ws is None else ws.inside_obstacle(pts)
     if ws is not None and ws.gamma is not None:
-        ax.imshow(ws.gamma, extent=ws.extent, origin="lower", cmap="gray", alpha=0.6)
+        ax.imshow(pooled(ws.gamma, np.mean), extent=ws.extent, origin="lower", cmap="gray", alpha=0.6)
     if field.solution is not None and field.solution.log_u is not None:
         # 1 - V underflows in V's double precision; contour the solved log U at the cell centres
         L = field.solution.log_u / np.log(10.0)
@@ -56,7 +71,8 @@ def plot_field(field: Field, ax: Axes | None = None, path: np.ndarray | None = N
     ax.streamplot(xx, yy, d[:, 0].reshape(xx.shape), d[:, 1].reshape(xx.shape), density=density,
                   color="0.45", linewidth=0.6, arrowsize=0.7)
     if ws is not None:
-        ax.imshow(np.ma.masked_where(~ws.blocked, ws.blocked.astype(float)), extent=ws.extent,
+        walls = pooled(ws.blocked)
+        ax.imshow(np.ma.masked_where(~walls, walls.astype(float)), extent=ws.extent,
                   origin="lower", cmap="Greys", vmin=0, vmax=1.2, interpolation="nearest")
         if ws.start is not None:
             ax.plot(*ws.start, "o", color="tab:green", ms=8, label="start")

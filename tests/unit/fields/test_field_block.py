@@ -245,3 +245,20 @@ def test_compiled_spline_gradient_matches_scipy_and_casadi(studies):
     inside = (pts[:, 0] > 0) & (pts[:, 0] < 49) & (pts[:, 1] > 0) & (pts[:, 1] < 49)
     assert inside.sum() > 2000
     assert np.abs(got - casadi_g)[inside].max() <= 1e-12 * scale
+
+
+def test_plot_images_are_pooled_keeping_one_cell_walls():
+    """Obstacle images are max-pooled to at most IMAGE_CELLS per axis (matplotlib resampled a 2048^2 image
+    for 5 s): a wall one cell thick stays visible, a small image is drawn as it is."""
+    from cosim.fields.plot import IMAGE_CELLS, pooled
+
+    walls = np.zeros((3001, 2500), bool)
+    walls[:, 1234] = True  # one column of cells
+    walls[2999, 7] = True  # one cell in the last, partial block
+    out = pooled(walls)
+    assert max(out.shape) <= IMAGE_CELLS and out.shape == (-(-3001 // 3), -(-2500 // 3))
+    assert out[:, 1234 // 3].all() and out.sum() == out.shape[0] + 1 and out[2999 // 3, 7 // 3]
+    small = np.eye(5, dtype=bool)
+    assert pooled(small) is small
+    gamma = np.arange(2048 * 2048, dtype=float).reshape(2048, 2048)
+    assert np.isclose(pooled(gamma, np.mean)[0, 0], gamma[:2, :2].mean())

@@ -32,11 +32,12 @@ def test_solve_memory_per_cell_keeps_2048_and_4096_within_their_budgets():
 
 def test_budget_estimate_per_cell_is_what_the_field_command_measures():
     """cosim.limits.BYTES_PER_CELL (the estimate that admits or refuses a grid) against the measured growth
-    of everything `cosim field` does (solve, path, V.npy, plot) between two sizes of the cluttered map, in
-    fresh processes: above it, by at most the margin the estimate states (1.4x, so at most 1.6x)."""
+    of everything `cosim field` does (solve, path, V.npy, plot) and the CasADi function a study builds,
+    between two sizes of the cluttered map, in fresh processes: above it, by at most the margin the
+    estimate states (1.5x, so at most 1.6x)."""
     small, large = _measure("cluttered", 384, command=True), _measure("cluttered", 768, command=True)
     assert small["flat"] == large["flat"] == 0
     per_cell = (large["peak"] - small["peak"]) / (large["cells"] - small["cells"])
-    assert 100 < per_cell < limits.BYTES_PER_CELL <= 1.6 * per_cell  # measured 215 B/cell (estimate 320)
+    assert 100 < per_cell < limits.BYTES_PER_CELL <= 1.6 * per_cell  # measured 210 B/cell (estimate 320)
     assert large["before"] + per_cell * 4096 ** 2 < 8 * 2**30  # 4096^2 within 8 GB: measured 3.95 GB at 4096^2
     assert 4096 ** 2 * limits.BYTES_PER_CELL < 8 * 2**30  # ... and the estimate admits it within 8 GB
