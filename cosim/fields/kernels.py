@@ -27,7 +27,7 @@ def _dispatchers() -> list:
     out = [block._spline_gradient, rescaled._steps, multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks,
            multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs]
     for pair in (multigrid._SWEEP, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
-                 multigrid._DOT, multigrid._XPBY, multigrid._SWEEP_U, multigrid._RESIDUAL_U):
+                 multigrid._DOT, multigrid._XPBY):
         out += list(pair)
     return out
 

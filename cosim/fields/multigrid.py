@@ -30,6 +30,8 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from numba.core import types as nbtypes  # noqa: E402
+from numba.extending import overload  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
@@ -69,33 +71,33 @@ def _free_runs(free):  # pragma: no cover - compiled
     return ptr, runs
 
 
+def _face(c, i, j):  # pragma: no cover - compiled (see the overload below)
+    """Conductance of face (i, j): ``c[i, j]``, or ``c`` itself when every interior face shares it."""
+    return c if np.isscalar(c) else c[i, j]
+
+
+@overload(_face, inline="always")
+def _face_compiled(c, i, j):  # pragma: no cover - compiled
+    """The kernels are compiled once for face arrays and once for scalar conductances (the Dirichlet
+    HPF's finest level: two fewer arrays to stream)."""
+    if isinstance(c, nbtypes.Array):
+        return lambda c, i, j: c[i, j]
+    return lambda c, i, j: c
+
+
 @numba.njit(inline="always", cache=True)
 def _plus_neighbours(s, e, cx, cy, i, j):  # pragma: no cover - compiled
-    """``s`` plus the face-weighted neighbours of cell (i, j) (face conductances cx, cy), in one order."""
+    """``s`` plus the face-weighted neighbours of cell (i, j) (face conductances cx, cy: arrays, or
+    scalars shared by every interior face), in one order."""
     ny, nx = e.shape
     if j > 0:
-        s += cx[i, j] * e[i, j - 1]
+        s += _face(cx, i, j) * e[i, j - 1]
     if j < nx - 1:
-        s += cx[i, j + 1] * e[i, j + 1]
+        s += _face(cx, i, j + 1) * e[i, j + 1]
     if i > 0:
-        s += cy[i, j] * e[i - 1, j]
+        s += _face(cy, i, j) * e[i - 1, j]
     if i < ny - 1:
-        s += cy[i + 1, j] * e[i + 1, j]
-    return s
-
-
-@numba.njit(inline="always", cache=True)
-def _plus_neighbours_u(s, e, cx, cy, i, j):  # pragma: no cover - compiled
-    """``_plus_neighbours`` with the same conductance cx (cy) on every interior face (scalars)."""
-    ny, nx = e.shape
-    if j > 0:
-        s += cx * e[i, j - 1]
-    if j < nx - 1:
-        s += cx * e[i, j + 1]
-    if i > 0:
-        s += cy * e[i - 1, j]
-    if i < ny - 1:
-        s += cy * e[i + 1, j]
+        s += _face(cy, i + 1, j) * e[i + 1, j]
     return s
 
 
@@ -140,47 +142,6 @@ def _residual_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compil
         for k in range(ptr[i], ptr[i + 1]):
             for j in range(runs[k, 0], runs[k, 1]):
                 r[i, j] = _plus_neighbours(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
-
-
-@numba.njit(inline="always", cache=True)
-def _row_u(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
-    """As ``_row`` with the same conductance cx (cy) on every interior face (scalars)."""
-    for k in range(ptr[i], ptr[i + 1]):
-        a, b = runs[k, 0], runs[k, 1]
-        start = a + ((a + i + color) & 1)
-        if zero:
-            for j in range(start, b, 2):
-                e[i, j] = f[i, j] * inv_diag[i, j]
-            continue
-        for j in range(start, b, 2):
-            e[i, j] = _plus_neighbours_u(f[i, j], e, cx, cy, i, j) * inv_diag[i, j]
-
-
-def _sweep_u_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
-    """``_sweep_py`` for uniform interior conductances (the Dirichlet HPF's finest level): two
-    fewer arrays to stream."""
-    ny = e.shape[0]
-    second = 1 - first
-    chunks = max(1, min(chunks, ny // 4))
-    for k in numba.prange(chunks):
-        a, b = k * ny // chunks, (k + 1) * ny // chunks
-        for i in range(a, b):
-            _row_u(e, f, cx, cy, inv_diag, i, first, zero, ptr, runs)
-            if i - 1 > a:
-                _row_u(e, f, cx, cy, inv_diag, i - 1, second, False, ptr, runs)
-    for k in numba.prange(chunks):
-        a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row_u(e, f, cx, cy, inv_diag, a, second, False, ptr, runs)
-        if b - 1 > a:
-            _row_u(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
-
-
-def _residual_u_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
-    """``_residual_py`` for uniform interior conductances (scalars cx, cy)."""
-    for i in numba.prange(e.shape[0]):
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                r[i, j] = _plus_neighbours_u(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
 
 
 def _step_py(u, r, p, q, alpha, ptr, runs):  # pragma: no cover - compiled
@@ -326,9 +287,8 @@ def _compiled(fn):
     return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(twin)
 
 
-_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY, _SWEEP_U, _RESIDUAL_U = (
-    _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py,
-                           _sweep_u_py, _residual_u_py))
+_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY = (
+    _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py))
 PARALLEL_CELLS = 1 << 13  # levels with at least this many free cells use the threaded kernels (980^2 maze, rescaled: 1 << 17 2.1 s, 1 << 13 1.4 s)
 
 
@@ -357,9 +317,8 @@ class _Level:
     def kernels(self):
         """(sweep, residual, restrict, prolong, cx-argument, cy-argument)."""
         k = int(self.parallel)
-        if self.uniform is not None:
-            return _SWEEP_U[k], _RESIDUAL_U[k], _RESTRICT[k], _PROLONG[k], *self.uniform
-        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k], self.cx, self.cy
+        cx, cy = self.uniform if self.uniform is not None else (self.cx, self.cy)
+        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k], cx, cy
 
 
 @numba.njit(cache=True)
