@@ -186,6 +186,14 @@ def wall_fill(values: np.ndarray, free: np.ndarray, lower: bool, penalty: float)
     return np.where(free, values, sign * (m - penalty))
 
 
+@numba.njit(inline="always", cache=True)
+def _cubic_basis(u):  # pragma: no cover - compiled
+    """The four uniform cubic B-splines active on a knot interval at local parameter u in [0, 1),
+    and their derivatives in u."""
+    return (((1 - u) ** 3 / 6, (3 * u ** 3 - 6 * u ** 2 + 4) / 6, (-3 * u ** 3 + 3 * u ** 2 + 3 * u + 1) / 6, u ** 3 / 6),
+            (-(1 - u) ** 2 / 2, (3 * u ** 2 - 4 * u) / 2, (-3 * u ** 2 + 2 * u + 1) / 2, u ** 2 / 2))
+
+
 @numba.njit(cache=True)
 def _spline_gradient(c, tx0, ty0, hx, hy, p, out):  # pragma: no cover - compiled
     """Gradient of the cubic B-spline with uniform knots tx0 + k hx, ty0 + k hy and coefficients
@@ -194,11 +202,8 @@ def _spline_gradient(c, tx0, ty0, hx, hy, p, out):  # pragma: no cover - compile
     for q in range(p.shape[0]):
         fx, fy = (p[q, 0] - tx0) / hx, (p[q, 1] - ty0) / hy
         m, n = min(max(int(np.floor(fx)), 3), nxc - 1), min(max(int(np.floor(fy)), 3), nyc - 1)
-        u, v = fx - m, fy - n
-        bu = ((1 - u) ** 3 / 6, (3 * u ** 3 - 6 * u ** 2 + 4) / 6, (-3 * u ** 3 + 3 * u ** 2 + 3 * u + 1) / 6, u ** 3 / 6)
-        bv = ((1 - v) ** 3 / 6, (3 * v ** 3 - 6 * v ** 2 + 4) / 6, (-3 * v ** 3 + 3 * v ** 2 + 3 * v + 1) / 6, v ** 3 / 6)
-        du = (-(1 - u) ** 2 / 2, (3 * u ** 2 - 4 * u) / 2, (-3 * u ** 2 + 2 * u + 1) / 2, u ** 2 / 2)
-        dv = (-(1 - v) ** 2 / 2, (3 * v ** 2 - 4 * v) / 2, (-3 * v ** 2 + 2 * v + 1) / 2, v ** 2 / 2)
+        bu, du = _cubic_basis(fx - m)
+        bv, dv = _cubic_basis(fy - n)
         gx = gy = 0.0
         for b in range(4):
             for a in range(4):

@@ -315,7 +315,7 @@ class Workspace:
         eroded part nearest the target, grown back by one cell, is what wide passages reach."""
         from scipy import ndimage
 
-        free = self.reachable() & ~self.blocked
+        free = self.reachable()  # free cells of the target's region
         cross = ndimage.generate_binary_structure(2, 1)
         core = ndimage.binary_erosion(free, structure=cross, border_value=0)
         if not core.any():
