@@ -146,8 +146,8 @@ def case(kind: str, n: int, method: str, repeats: int, lines: list[str], with_sp
         lines.append(f"{name} peak memory [GB]: ours {mem / 2**30:.3g} vs target 1.5 = {1.5 * 2**30 / mem:.2f}x")
         # alternated, as the cost of huge pages depends on how fragmented the machine's memory is (a process
         # that just freed a lot leaves contiguous memory behind for the next one)
-        runs = {on: [] for on in (True, False)}
-        for on in (True, False, True, False):
+        runs = {True: [], False: [fresh["seconds"]]}  # the memory run above is the first without the advice
+        for on in (True, False, True):
             runs[on].append(measured(kind, n, huge_pages=on)["seconds"])
         off, on = (float(np.mean(runs[k])) for k in (False, True))
         print(f"{name}: first solve in a fresh process {off:.3f} s, {on:.3f} s with numpy's huge-page advice on "
