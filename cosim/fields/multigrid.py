@@ -22,6 +22,7 @@ import logging
 import os
 import time
 import types
+import warnings
 from dataclasses import dataclass
 
 # Threads that spin while waiting are costly on a busy 2-core machine (measured at 1024^2 with
@@ -31,11 +32,15 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 from numba.core import types as nbtypes  # noqa: E402
+from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
 log = logging.getLogger(__name__)
+# the serial kernels go through the parallel pipeline without a prange (see _compiled); numba says so once per compile
+warnings.filterwarnings("ignore", message="\nThe keyword argument 'parallel=True' was specified but no transformation",
+                        category=NumbaPerformanceWarning)
 _COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to call) / large grids
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned at 512^2: 0.5 -> 14, 1.5 -> 9 iterations)
 
@@ -277,18 +282,33 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
             links[i, j] = fl
 
 
-def _compiled(fn):
+_SERIAL_NUMBA = types.ModuleType("numba_serial")  # ``numba`` as the serial kernels see it: prange is range
+_SERIAL_NUMBA.prange = range
+
+
+def _twin(fn, suffix: str, namespace: dict):
+    """A renamed copy of ``fn`` resolving its globals in ``namespace``: numba's on-disk cache is keyed
+    by the function's name, and two dispatchers of one function would load each other's binaries."""
+    twin = types.FunctionType(fn.__code__, namespace, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = fn.__qualname__ + suffix
+    return twin
+
+
+def _compiled(fn, helpers: bool = False):
     """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
-    machine small parallel regions cost more in waiting than they save.  The parallel one is
-    compiled from a renamed copy: numba's on-disk cache is keyed by the function's name, and two
-    dispatchers of one function would load each other's binaries."""
-    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_parallel", fn.__defaults__, fn.__closure__)
-    twin.__qualname__ = fn.__qualname__ + "_parallel"
-    return numba.njit(cache=True)(fn), numba.njit(parallel=True, cache=True)(twin)
+    machine small parallel regions cost more in waiting than they save.  A kernel that hands arrays
+    to inlined stencil helpers (``helpers``: _row, _plus_neighbours) is compiled serially by numba's
+    parallel pipeline too, with ``prange`` bound to ``range``: the plain pipeline keeps a
+    reference-count increment and decrement of every such array per cell, which made the serial
+    sweep and residual 5-13x slower than the parallel ones on one thread (coarse levels of a maze band)."""
+    parallel = numba.njit(parallel=True, cache=True)(_twin(fn, "_parallel", fn.__globals__))
+    if not helpers:
+        return numba.njit(cache=True)(fn), parallel
+    return numba.njit(parallel=True, cache=True)(_twin(fn, "_serial", {**fn.__globals__, "numba": _SERIAL_NUMBA})), parallel
 
 
-_SWEEP, _RESIDUAL, _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY = (
-    _compiled(f) for f in (_sweep_py, _residual_py, _restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py))
+_SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True)
+_RESTRICT, _PROLONG, _STEP, _DOT, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py))
 PARALLEL_CELLS = 1 << 13  # levels with at least this many free cells use the threaded kernels (980^2 maze, rescaled: 1 << 17 2.1 s, 1 << 13 1.4 s)
 
 

@@ -11,7 +11,9 @@ below that its guidance is flat.  Rescaling per sub-domain resolves all of it:
    solves the same Laplace equation with Dirichlet data on its boundary: the accepted
    neighbours' U.  Write U = s_k W on Omega_k with s_k the largest of those data, so W's
    data are <= 1, solve for W by the same solver, accept W >= theta, and repeat on what
-   is left.  log U = log s_k + log W is kept in the log domain: it never underflows.
+   is left.  log U = log s_k + log W is kept in the log domain: it never underflows.  Small
+   sub-domains (pockets behind obstacles) are solved all at once by one sparse LU, each with
+   its own s_k: they are uncoupled, so one factorization serves them all.
 3. A stage need not solve all of Omega_k: only a band of cells within ``depth``
    (4-neighbour steps) of its interface, with W = 0 on the band's far side (the cut).
    By the maximum principle the truncated W~ <= W, and W - W~ is bounded by the true W
@@ -46,6 +48,8 @@ from typing import Callable
 
 import numba
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 from scipy import ndimage
 
 from .errors import FieldError
@@ -179,17 +183,83 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
     return _Piece(local, (rs, cs), log_s, near_cut, dist, x0)
 
 
+def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int, guess: np.ndarray,
+           direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray] | None]:
+    """The next stage: a band piece per sub-domain (4-connected component of ``todo``) larger than
+    ``direct_cells``, and the smaller ones as one batch ``(labels, their labels)`` (None if none)."""
+    labels, count = ndimage.label(todo)
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    small = np.flatnonzero(sizes[1:] <= direct_cells) + 1
+    pieces = [_piece(problem, log_u, labels, k, sl, depth, guess)
+              for k, sl in enumerate(ndimage.find_objects(labels), start=1) if sizes[k] > direct_cells]
+    return pieces, ((labels, small) if small.size else None)
+
+
 SolveFn = Callable[[GridProblem, "np.ndarray | None"], tuple[np.ndarray, object, float]]  # -> (u, info, resolved level)
-GUESS_MARGIN = 10.0  # unaccepted cells at least this far above the resolved level seed the next stage's initial guess
+GUESS_MARGIN = 0.1  # unaccepted cells above this fraction of the resolved level seed the next stage's initial guess
+# (10 -> 0.1: 12 % fewer multigrid iterations on the maze at 98, 196 and 980 cells per side; the worst log U error
+# against sparse LU over those 3.2e-4 -> 1.9e-4)
 
 
-def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray, StageInfo]:
+def _solve_small(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, small: np.ndarray) -> np.ndarray:
+    """log U on the sub-domains ``small`` (labels) together, by one sparse LU: each scaled by its own
+    largest Dirichlet datum (they are uncoupled, so the scales do not mix); LU of this M-matrix is
+    componentwise accurate (accept above DIRECT_FLOOR).  Returns log U on their cells (-inf below the floor).
+    A stage of the cluttered 2048^2 map leaves ~250 such pockets of 1-1000 cells: one factorization
+    instead of a GridProblem each."""
+    ny, nx = problem.shape
+    in_batch = np.zeros(int(labels.max()) + 1, bool)
+    in_batch[small] = True
+    mask = in_batch[labels]
+    ii, jj = np.nonzero(mask)
+    k = labels[ii, jj]
+    n = ii.size
+    index = np.full((ny, nx), -1, np.int64)
+    index[ii, jj] = np.arange(n)
+    g = problem.edge_values()
+    with np.errstate(divide="ignore"):
+        log_g = {side: np.log(np.abs(v)) for side, v in g.items()}
+    # the four faces of each cell: conductance, neighbour (or the edge ghost), as (c, unknown index, log datum)
+    faces = []
+    for di, dj, c, side, along in ((0, -1, problem.cx[ii, jj], "left", ii), (0, 1, problem.cx[ii, jj + 1], "right", ii),
+                                   (-1, 0, problem.cy[ii, jj], "bottom", jj), (1, 0, problem.cy[ii + 1, jj], "top", jj)):
+        a, b = ii + di, jj + dj
+        inside = (a >= 0) & (a < ny) & (b >= 0) & (b < nx)
+        ac, bc = np.clip(a, 0, ny - 1), np.clip(b, 0, nx - 1)
+        nb = np.where(inside, index[ac, bc], -1)
+        datum = np.where(inside, log_u[ac, bc], log_g[side][along])
+        datum = np.where(nb >= 0, -np.inf, datum)  # a neighbour in the batch is an unknown, not a datum
+        faces.append((c, nb, datum))
+    log_s = np.full(in_batch.size, -np.inf)
+    for c, _, datum in faces:
+        np.maximum.at(log_s, k, np.where(c != 0, datum, -np.inf))
+    if not np.isfinite(log_s[small]).all():
+        bad = small[~np.isfinite(log_s[small])][0]
+        raise FieldError(f"rescaled solve: a region of {int((labels == bad).sum())} cells has no known neighbour")
+    diag = sum(c for c, _, _ in faces)
+    rhs = sum(np.where(np.isfinite(d), c * np.exp(np.where(np.isfinite(d), d - log_s[k], 0.0)), 0.0) for c, _, d in faces)
+    rows = [np.arange(n)] + [np.flatnonzero(nb >= 0) for _, nb, _ in faces]
+    cols = [np.arange(n)] + [nb[nb >= 0] for _, nb, _ in faces]
+    vals = [diag] + [-c[nb >= 0] for c, nb, _ in faces]
+    a_mat = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    u = spl.splu(a_mat).solve(rhs)
+    out = np.full(n, -np.inf)
+    ok = u >= DIRECT_FLOOR
+    out[ok] = log_s[k[ok]] + np.log(u[ok])
+    full = np.full((ny, nx), -np.inf)
+    full[ii, jj] = out
+    return full
+
+
+def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 0) -> tuple[np.ndarray, StageInfo]:
     """log U (-inf on walls) of a Dirichlet-type ``problem`` by rescaled sub-domain solves.
 
     ``solve_piece(p, x0)`` returns ``(u, info, floor)``: the solution of ``p`` (an iterative solver
     starting from ``x0``, None or an array), its SolveInfo and the level of u below which it is not
     resolved (0 for a direct solve).  A stage's band overlaps the last one's unaccepted part, whose
     resolved values start the next solve closer to its answer (fewer iterations, same tolerance).
+    Sub-domains of at most ``direct_cells`` free cells are solved together by one sparse LU
+    (:func:`_solve_small`).
     """
     t0 = time.perf_counter()
     log_u = np.full(problem.shape, -np.inf)
@@ -206,17 +276,21 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
     if n_free < FIRST_BAND_MIN or ghosts or far < FIRST_CUT * n_free or (first > free.size)[free].any():
         # small, fed by edge data, or (nearly) everything is near the data: the whole grid
         pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
+        batch = None
     else:  # a long maze: the first stage is a band around the data, as the later ones
-        labels, _ = ndimage.label(free)
-        pieces = [_piece(problem, log_u, labels, k, sl, depth, guess)
-                  for k, sl in enumerate(ndimage.find_objects(labels), start=1)]
+        pieces, batch = _split(problem, log_u, free, depth, guess, direct_cells)
     stages = solves = iterations = 0
     worst = 0.0
-    while pieces:
+    while pieces or batch is not None:
         stages += 1
         if stages > MAX_STAGES:
             raise FieldError(f"rescaled solve: no progress after {MAX_STAGES} stages")
         reached, through = 0, False
+        if batch is not None:
+            part = _solve_small(problem, log_u, *batch)
+            np.copyto(log_u, part, where=np.isfinite(part))
+            solves += 1
+            iterations += 1
         for pc in pieces:
             u, info, floor = solve_piece(pc.problem, pc.x0)
             solves += 1
@@ -245,13 +319,11 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn) -> tuple[np.ndarray,
         todo = ~problem.fixed & ~np.isfinite(log_u)
         depth = max(MIN_DEPTH, int(BAND_FACTOR * reached), 2 * depth if through else 0)
         log.debug("rescaled solve: stage %d reached %d steps, next depth %d", stages, reached, depth)
-        pieces = []
+        pieces, batch = [], None
         if todo.any():
-            labels, _ = ndimage.label(todo)
-            for k, sl in enumerate(ndimage.find_objects(labels), start=1):
-                pieces.append(_piece(problem, log_u, labels, k, sl, depth, guess))
+            pieces, batch = _split(problem, log_u, todo, depth, guess, direct_cells)
             elapsed = time.perf_counter() - t0
             (log.info if elapsed > PROGRESS_AFTER else log.debug)(
                 "rescaled solve: stage %d done after %.1f s, %d of %d free cells left in %d sub-domains",
-                stages, elapsed, int(todo.sum()), n_free, len(pieces))
+                stages, elapsed, int(todo.sum()), n_free, len(pieces) + (0 if batch is None else batch[1].size))
     return log_u, StageInfo(stages, solves, iterations, worst, time.perf_counter() - t0)

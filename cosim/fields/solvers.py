@@ -208,7 +208,7 @@ def dirichlet_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, backe
     from .rescaled import solve_log_u
 
     backend = spec.backend if backend is None else backend
-    log_u, st = solve_log_u(problem, piece_solver(backend, spec.tol))
+    log_u, st = solve_log_u(problem, piece_solver(backend, spec.tol), PIECE_DIRECT)
     log_u = log_u + log_scale
     n_free = int((~problem.fixed).sum())
     direct = backend == "direct" or (backend == "auto" and n_free <= DIRECT_LIMIT)

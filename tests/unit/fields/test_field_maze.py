@@ -54,10 +54,11 @@ def test_rescaled_multigrid_reproduces_the_lu_solution_on_the_maze(studies, monk
     assert mg.info.method == "rescaled gmg-pcg" and "rescaled stages" in mg.info.note
     assert mg.info.solves > 10 and mg.info.iterations <= 12 * mg.info.solves
     err = np.abs(mg.log_u[free] - lu.log_u[free])
-    # measured 3.2e-6 over a range of 258 in log U with a whole-grid first stage, 4.5e-6 with a 49-step
-    # first band (1.9e-6 .. 8.3e-6 for 33 .. 83 steps); each stage's bound is 1 / ACCEPT_MARGIN = 1e-4
-    # (1.8e-3 when the pieces stopped at tol 1e-8 and accepted U down to 1e-7)
-    assert err.max() < (1e-5 if first_band else 5e-6)
+    # measured 1.9e-5 over a range of 258 in log U with a whole-grid first stage, 4.5e-6 with a 49-step
+    # first band; each stage's bound is 1 / ACCEPT_MARGIN = 1e-4 (1.8e-3 when the pieces stopped at tol 1e-8
+    # and accepted U down to 1e-7; 3.2e-6 and 4.5e-6 with initial guesses only from 10x the resolved level,
+    # which on the 196^2 maze left 3.2e-4 where 0.1x leaves 3.8e-5)
+    assert err.max() < (1e-5 if first_band else 3e-5)
     assert ascent_reaches_target(ws, mg.log_u)
 
 

@@ -39,3 +39,25 @@ def test_restriction_is_the_transpose_of_the_prolongation(studies, method):
                 assert np.isfinite(rc[free_c]).all()
                 lhs, rhs = float((pe * r).sum()), float((ec[free_c] * rc[free_c]).sum())
                 assert abs(lhs - rhs) <= 1e-12 * (np.abs(pe * r).sum() + 1.0)
+
+
+def test_serial_and_threaded_stencil_kernels_agree(studies):
+    """The serial sweep and residual (compiled through numba's parallel pipeline with prange as range, see
+    multigrid._compiled) give the threaded kernels' numbers bit for bit, on every level of a maze."""
+    rng = np.random.default_rng(2)
+    ws = next(workspaces(studies))
+    mg = mgmod.MultigridPreconditioner(build_problem(ws, SolverSpec(method="dirichlet")))
+    for lv in mg.levels[:-1]:
+        cx, cy = lv.uniform if lv.uniform is not None else (lv.cx, lv.cy)
+        f = np.where(lv.free != 0, rng.normal(size=lv.free.shape), 0.0)
+        e0 = np.where(lv.free != 0, rng.normal(size=lv.free.shape), 0.0)
+        sweeps, residuals = [], []
+        for k in (0, 1):
+            e = e0.copy()
+            mgmod._SWEEP[k](e, f, cx, cy, lv.inv_diag, 0, 1, False, lv.ptr, lv.runs)
+            r = np.zeros(lv.free.shape)
+            mgmod._RESIDUAL[k](e0, f, cx, cy, lv.diag, r, lv.ptr, lv.runs)
+            sweeps.append(e)
+            residuals.append(r)
+        assert np.array_equal(sweeps[0], sweeps[1]) and not np.array_equal(sweeps[0], e0)
+        assert np.array_equal(residuals[0], residuals[1]) and np.abs(residuals[0]).max() > 0
