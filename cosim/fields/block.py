@@ -246,13 +246,19 @@ class GridSpline:
         _spline_gradient(self.coefficients, self.tx[0], self.ty[0], self.ws.hx, self.ws.hy, p, out)
         return out
 
-    def casadi(self, name: str) -> tuple[ca.MX, ca.MX, ca.MX]:
-        """(x, y, s(x, y)) as MX, inputs clamped to the extent."""
+    def casadi(self, name: str) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
+        """(x, y, s, ds/dx, ds/dy) as MX at (x, y) clamped to the extent.  The gradient is the spline's at
+        the clamped point, as :meth:`gradient`'s, not s differentiated through the clamp: CasADi takes
+        the derivative of fmin/fmax at a tie as 1/2, which halved the guidance on the extent's edge."""
         spline = ca.Function.bspline(f"{name}_spline", [self.tx.tolist(), self.ty.tolist()],
                                      self.coefficients.ravel().tolist(), [3, 3], 1)
+        u, v = ca.MX.sym("u"), ca.MX.sym("v")
+        su = spline(ca.vertcat(u, v))
+        at = ca.Function(f"{name}_spline_gradient", [u, v], [su, ca.gradient(su, u), ca.gradient(su, v)])
         x0, x1, y0, y1 = self.ws.extent
         x, y = ca.MX.sym("x"), ca.MX.sym("y")
-        return x, y, spline(ca.vertcat(ca.fmin(ca.fmax(x, x0), x1), ca.fmin(ca.fmax(y, y0), y1)))
+        s, dsx, dsy = at(ca.fmin(ca.fmax(x, x0), x1), ca.fmin(ca.fmax(y, y0), y1))
+        return x, y, s, dsx, dsy
 
 
 def grid_spline(solution: GridSolution) -> GridSpline:
@@ -303,8 +309,7 @@ def grid_field(solution: GridSolution, name: str = "field", guidance: GuidanceSp
     sign = 1.0 if solution.log_u is not None else -1.0  # grad log U, or -grad V: the descent direction
 
     def function() -> ca.Function:  # built on first use: CasADi's spline derivatives of 2048^2 cells take 3 s
-        x, y, s = spline.casadi(name)
-        dsx, dsy = ca.gradient(s, x), ca.gradient(s, y)
+        x, y, s, dsx, dsy = spline.casadi(name)
         extra = (("xt", ca.MX.sym("xt")), ("yt", ca.MX.sym("yt"))) if moving_target else ()
         target = (extra[0][1], extra[1][1]) if moving_target else ws.target
         raw_x, raw_y, w = sink_blend(ca, (x, y), (sign * dsx, sign * dsy), target, h)

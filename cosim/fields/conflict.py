@@ -123,7 +123,7 @@ def conflict_model(neighbours: int, velocities: bool = False) -> Model:
     if neighbours < 1:
         raise ValueError(f"a conflict field needs at least one neighbour, got {neighbours}")
     name = f"conflict_{neighbours}" + ("_v" if velocities else "")
-    b = ModelBuilder(name, f"Conflict-resolving field over {neighbours} sensed robot(s) (paper 7.11)",
+    b = ModelBuilder(name, f"Conflict-resolving field over {neighbours} sensed robot(s) (paper 7.11).",
                      ("13", "C1", "C2", "C5"))
     x = b.input("x", 0.0, "m", "robot x")
     y = b.input("y", 0.0, "m", "robot y")
@@ -220,7 +220,7 @@ def conflict_slots_model(neighbours: int, slots: int) -> Model:
     f = ca.Function("f", [x, u, p], [ca.MX(0, 1)], ["x", "u", "p"], ["xdot"])
     h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])
     return Model.from_functions(f"conflict_{neighbours}_slots_{slots}",
-                                f"Conflict-resolving field over {slots} of {neighbours} robot(s) (paper 7.11)",
+                                f"Conflict-resolving field over {slots} of {neighbours} robot(s) (paper 7.11).",
                                 variables, f, h, full.outputs, ("13", "C1", "C2", "C5"))
 
 

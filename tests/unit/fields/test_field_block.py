@@ -236,15 +236,19 @@ def test_compiled_spline_gradient_matches_scipy_and_casadi(studies):
 
     nd = NdBSpline((spline.tx, spline.ty), spline.coefficients.T, 3)
     scipy_g = np.column_stack([nd(p, nu=(1, 0)), nd(p, nu=(0, 1))])
-    x, y, s = spline.casadi("check")
-    grad = ca.Function("g", [x, y], [ca.gradient(s, x), ca.gradient(s, y)])
+    x, y, s, dsx, dsy = spline.casadi("check")
+    grad = ca.Function("g", [x, y], [dsx, dsy])
     casadi_g = np.column_stack([np.asarray(v).ravel() for v in grad(pts[:, 0], pts[:, 1])])
     scale = np.abs(scipy_g).max()
     assert np.abs(got - scipy_g).max() <= 1e-13 * scale  # measured 6e-16 relative
-    # CasADi differentiates its clamp fmin/fmax at a tie by halves: compare strictly inside the extent
+    # everywhere, the extent's edges and corners included (differentiating s through the clamp halved them)
+    on_edge = (pts[:, 0] == 0) | (pts[:, 0] == 49) | (pts[:, 1] == 0) | (pts[:, 1] == 49)
+    assert on_edge.sum() == 4 and np.abs(scipy_g[on_edge]).max() > 0
+    assert np.abs(got - casadi_g).max() <= 1e-12 * scale
+    inner = ca.Function("g2", [x, y], [ca.gradient(s, x), ca.gradient(s, y)])  # s itself: the same inside
     inside = (pts[:, 0] > 0) & (pts[:, 0] < 49) & (pts[:, 1] > 0) & (pts[:, 1] < 49)
-    assert inside.sum() > 2000
-    assert np.abs(got - casadi_g)[inside].max() <= 1e-12 * scale
+    through = np.column_stack([np.asarray(v).ravel() for v in inner(pts[:, 0], pts[:, 1])])
+    assert inside.sum() > 2000 and np.abs(got - through)[inside].max() <= 1e-12 * scale
 
 
 def test_plot_images_are_pooled_keeping_one_cell_walls():
