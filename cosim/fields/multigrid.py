@@ -22,7 +22,6 @@ import logging
 import os
 import time
 import types
-import warnings
 from dataclasses import dataclass
 
 # Threads that spin while waiting are costly on a busy 2-core machine (measured at 1024^2 with
@@ -32,15 +31,11 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 from numba.core import types as nbtypes  # noqa: E402
-from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
 from .problem import GridProblem  # noqa: E402
 
 log = logging.getLogger(__name__)
-# the serial kernels go through the parallel pipeline without a prange (see _compiled); numba says so once per compile
-warnings.filterwarnings("ignore", message="\nThe keyword argument 'parallel=True' was specified but no transformation",
-                        category=NumbaPerformanceWarning)
 _COARSEST_CELLS = (64, 256)  # coarsest level size: small grids (fewer levels to call) / large grids
 GROUND = 1.5  # coarse ground conductance per unresolved fine Dirichlet face (tuned at 512^2: 0.5 -> 14, 1.5 -> 9 iterations)
 
@@ -282,34 +277,25 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
             links[i, j] = fl
 
 
-_SERIAL_NUMBA = types.ModuleType("numba_serial")  # ``numba`` as the serial kernels see it: prange is range
-_SERIAL_NUMBA.prange = range
-
-
-def _twin(fn, suffix: str, namespace: dict):
-    """A renamed copy of ``fn`` resolving its globals in ``namespace``: numba's on-disk cache is keyed
-    by the function's name, and two dispatchers of one function would load each other's binaries."""
-    twin = types.FunctionType(fn.__code__, namespace, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
-    twin.__qualname__ = fn.__qualname__ + suffix
-    return twin
-
-
 def _compiled(fn, helpers: bool = False):
     """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
-    machine small parallel regions cost more in waiting than they save.  A kernel that hands arrays
-    to inlined stencil helpers (``helpers``: _row, _plus_neighbours) is compiled serially by numba's
-    parallel pipeline too, with ``prange`` bound to ``range``: the plain pipeline keeps a
-    reference-count increment and decrement of every such array per cell, which made the serial
-    sweep and residual 5-13x slower than the parallel ones on one thread (coarse levels of a maze band)."""
-    parallel = numba.njit(parallel=True, cache=True)(_twin(fn, "_parallel", fn.__globals__))
-    if not helpers:
-        return numba.njit(cache=True)(fn), parallel
-    return numba.njit(parallel=True, cache=True)(_twin(fn, "_serial", {**fn.__globals__, "numba": _SERIAL_NUMBA})), parallel
+    machine small parallel regions cost more in waiting than they save.  The parallel one is
+    compiled from a renamed copy: numba's on-disk cache is keyed by the function's name, and two
+    dispatchers of one function would load each other's binaries.  A serial kernel that hands arrays
+    to inlined stencil helpers (``helpers``: _row, _plus_neighbours, _face) is compiled without numba's
+    reference counting (it allocates nothing): numba's plain pipeline kept an increment and decrement of
+    every such array per cell, which made the serial sweep and residual 5-13x slower than the threaded
+    ones on one thread (coarse levels of a maze band); its parallel pipeline prunes them but costs
+    0.1-10 ms per call in thread-pool overhead on small grids."""
+    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_parallel", fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = fn.__qualname__ + "_parallel"
+    serial = numba.njit(cache=True, _nrt=False) if helpers else numba.njit(cache=True)
+    return serial(fn), numba.njit(parallel=True, cache=True)(twin)
 
 
 _SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True)
 _RESTRICT, _PROLONG, _STEP, _DOT, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py))
-PARALLEL_CELLS = 1 << 13  # levels with at least this many free cells use the threaded kernels (980^2 maze, rescaled: 1 << 17 2.1 s, 1 << 13 1.4 s)
+PARALLEL_CELLS = 1 << 14  # levels with at least this many free cells use the threaded kernels (980^2 maze bands: 1 << 13 .. 1 << 16 within 5 %, 1 << 17 up to 16 % slower; a threaded call costs ~20-30 us)
 
 
 
@@ -518,6 +504,7 @@ def _split_blocks(cx, cy, free, active):  # pragma: no cover - compiled
 
 SPLIT_FRACTION = 0.01  # stop coarsening where more coarse cells than this would merge separated regions
 COARSE_DIRECT_MAX = 65_536  # ... if the level is at most this large (it is then factorized by sparse LU)
+DENSE_COARSE_MAX = 100  # coarsest levels up to this many free cells are inverted densely (no scipy call per cycle)
 SLOW_COARSE = 16_384  # a factorized coarse level larger than this is logged as a warning (a slower path)
 
 
@@ -554,7 +541,8 @@ class MultigridPreconditioner:
         cells = np.flatnonzero(lv.free.ravel())
         self._coarse_cells = cells
         self._coarse_lu = None
-        if cells.size > 300:  # a large coarsest level (coarsening stopped at a split): sparse LU
+        if cells.size > DENSE_COARSE_MAX:  # sparse LU: 0.5-1 ms, against 1.5-6.5 ms for the dense inverse of the
+            # 130-233-cell coarsest levels of the 980^2 maze's bands (a solve costs 10-16 us a cycle either way)
             self._coarse_lu = _sparse_level_lu(lv, cells)
             return
         a = np.zeros((ny * nx, ny * nx))

@@ -184,15 +184,19 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
 
 
 def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int, guess: np.ndarray,
-           direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray] | None]:
+           direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
     """The next stage: a band piece per sub-domain (4-connected component of ``todo``) larger than
-    ``direct_cells``, and the smaller ones as one batch ``(labels, their labels)`` (None if none)."""
+    ``direct_cells``, and the cells (rows, columns, labels) of the smaller ones, or None if none."""
     labels, count = ndimage.label(todo)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
-    small = np.flatnonzero(sizes[1:] <= direct_cells) + 1
-    pieces = [_piece(problem, log_u, labels, k, sl, depth, guess)
-              for k, sl in enumerate(ndimage.find_objects(labels), start=1) if sizes[k] > direct_cells]
-    return pieces, ((labels, small) if small.size else None)
+    pieces, small = [], []
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sizes[k] > direct_cells:
+            pieces.append(_piece(problem, log_u, labels, k, sl, depth, guess))
+        else:
+            i, j = np.nonzero(labels[sl] == k)
+            small.append((i + sl[0].start, j + sl[1].start, np.full(i.size, k)))
+    return pieces, (tuple(np.concatenate(a) for a in zip(*small)) if small else None)
 
 
 SolveFn = Callable[[GridProblem, "np.ndarray | None"], tuple[np.ndarray, object, float]]  # -> (u, info, resolved level)
@@ -201,41 +205,36 @@ GUESS_MARGIN = 0.1  # unaccepted cells above this fraction of the resolved level
 # against sparse LU over those 3.2e-4 -> 1.9e-4)
 
 
-def _solve_small(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, small: np.ndarray) -> np.ndarray:
-    """log U on the sub-domains ``small`` (labels) together, by one sparse LU: each scaled by its own
-    largest Dirichlet datum (they are uncoupled, so the scales do not mix); LU of this M-matrix is
-    componentwise accurate (accept above DIRECT_FLOOR).  Returns log U on their cells (-inf below the floor).
-    A stage of the cluttered 2048^2 map leaves ~250 such pockets of 1-1000 cells: one factorization
-    instead of a GridProblem each."""
+def _solve_small(problem: GridProblem, log_u: np.ndarray, ii: np.ndarray, jj: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """log U at the cells (ii, jj) of small sub-domains (labels k), all by one sparse LU: each scaled by its
+    own largest Dirichlet datum (they are uncoupled, so the scales do not mix); LU of this M-matrix is
+    componentwise accurate (-inf below DIRECT_FLOOR).  A stage of the cluttered 2048^2 map leaves ~250
+    such pockets of 1-1000 cells: one factorization instead of a GridProblem each."""
     ny, nx = problem.shape
-    in_batch = np.zeros(int(labels.max()) + 1, bool)
-    in_batch[small] = True
-    mask = in_batch[labels]
-    ii, jj = np.nonzero(mask)
-    k = labels[ii, jj]
     n = ii.size
-    index = np.full((ny, nx), -1, np.int64)
-    index[ii, jj] = np.arange(n)
+    flat = ii * nx + jj
+    order = np.argsort(flat)
     g = problem.edge_values()
     with np.errstate(divide="ignore"):
         log_g = {side: np.log(np.abs(v)) for side, v in g.items()}
-    # the four faces of each cell: conductance, neighbour (or the edge ghost), as (c, unknown index, log datum)
+    # the four faces of each cell: (conductance, index of the neighbour if it is an unknown else -1, log datum)
     faces = []
     for di, dj, c, side, along in ((0, -1, problem.cx[ii, jj], "left", ii), (0, 1, problem.cx[ii, jj + 1], "right", ii),
                                    (-1, 0, problem.cy[ii, jj], "bottom", jj), (1, 0, problem.cy[ii + 1, jj], "top", jj)):
         a, b = ii + di, jj + dj
         inside = (a >= 0) & (a < ny) & (b >= 0) & (b < nx)
         ac, bc = np.clip(a, 0, ny - 1), np.clip(b, 0, nx - 1)
-        nb = np.where(inside, index[ac, bc], -1)
+        at = np.minimum(np.searchsorted(flat, ac * nx + bc, sorter=order), n - 1)
+        nb = np.where(inside & (flat[order[at]] == ac * nx + bc), order[at], -1)
         datum = np.where(inside, log_u[ac, bc], log_g[side][along])
-        datum = np.where(nb >= 0, -np.inf, datum)  # a neighbour in the batch is an unknown, not a datum
-        faces.append((c, nb, datum))
-    log_s = np.full(in_batch.size, -np.inf)
+        faces.append((c, nb, np.where(nb >= 0, -np.inf, datum)))  # a neighbour in the batch is an unknown
+    labels, k = np.unique(k, return_inverse=True)
+    log_s = np.full(labels.size, -np.inf)
     for c, _, datum in faces:
         np.maximum.at(log_s, k, np.where(c != 0, datum, -np.inf))
-    if not np.isfinite(log_s[small]).all():
-        bad = small[~np.isfinite(log_s[small])][0]
-        raise FieldError(f"rescaled solve: a region of {int((labels == bad).sum())} cells has no known neighbour")
+    if not np.isfinite(log_s).all():
+        bad = int(np.flatnonzero(~np.isfinite(log_s))[0])
+        raise FieldError(f"rescaled solve: a region of {int((k == bad).sum())} cells has no known neighbour")
     diag = sum(c for c, _, _ in faces)
     rhs = sum(np.where(np.isfinite(d), c * np.exp(np.where(np.isfinite(d), d - log_s[k], 0.0)), 0.0) for c, _, d in faces)
     rows = [np.arange(n)] + [np.flatnonzero(nb >= 0) for _, nb, _ in faces]
@@ -246,9 +245,7 @@ def _solve_small(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, sm
     out = np.full(n, -np.inf)
     ok = u >= DIRECT_FLOOR
     out[ok] = log_s[k[ok]] + np.log(u[ok])
-    full = np.full((ny, nx), -np.inf)
-    full[ii, jj] = out
-    return full
+    return out
 
 
 def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 0) -> tuple[np.ndarray, StageInfo]:
@@ -287,8 +284,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
             raise FieldError(f"rescaled solve: no progress after {MAX_STAGES} stages")
         reached, through = 0, False
         if batch is not None:
-            part = _solve_small(problem, log_u, *batch)
-            np.copyto(log_u, part, where=np.isfinite(part))
+            log_u[batch[0], batch[1]] = _solve_small(problem, log_u, *batch)  # todo cells: -inf before, and below the floor
             solves += 1
             iterations += 1
         for pc in pieces:
@@ -325,5 +321,5 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
             elapsed = time.perf_counter() - t0
             (log.info if elapsed > PROGRESS_AFTER else log.debug)(
                 "rescaled solve: stage %d done after %.1f s, %d of %d free cells left in %d sub-domains",
-                stages, elapsed, int(todo.sum()), n_free, len(pieces) + (0 if batch is None else batch[1].size))
+                stages, elapsed, int(todo.sum()), n_free, len(pieces) + (0 if batch is None else np.unique(batch[2]).size))
     return log_u, StageInfo(stages, solves, iterations, worst, time.perf_counter() - t0)

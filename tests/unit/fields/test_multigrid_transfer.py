@@ -42,8 +42,8 @@ def test_restriction_is_the_transpose_of_the_prolongation(studies, method):
 
 
 def test_serial_and_threaded_stencil_kernels_agree(studies):
-    """The serial sweep and residual (compiled through numba's parallel pipeline with prange as range, see
-    multigrid._compiled) give the threaded kernels' numbers bit for bit, on every level of a maze."""
+    """The serial sweep and residual (compiled without reference counting, see multigrid._compiled) give
+    the threaded kernels' numbers bit for bit, on every level of a maze."""
     rng = np.random.default_rng(2)
     ws = next(workspaces(studies))
     mg = mgmod.MultigridPreconditioner(build_problem(ws, SolverSpec(method="dirichlet")))

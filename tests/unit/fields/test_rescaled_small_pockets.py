@@ -62,8 +62,9 @@ def test_small_pockets_together_match_each_pocket_solved_alone():
     problem, log_u, free = pockets()
     labels, count = ndimage.label(free)
     assert count == 4
-    got = _solve_small(problem, log_u, labels, np.arange(1, count + 1))
-    assert np.isinf(got[~free]).all()
+    ii, jj = np.nonzero(free)
+    got = np.full(free.shape, -np.inf)
+    got[ii, jj] = _solve_small(problem, log_u, ii, jj, labels[ii, jj])
     for k in range(1, count + 1):
         cells = [tuple(c) for c in np.argwhere(labels == k)]
         expected = dense_pocket(problem, log_u, cells)
