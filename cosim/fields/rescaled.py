@@ -228,8 +228,8 @@ def _solve_small(problem: GridProblem, log_u: np.ndarray, ii: np.ndarray, jj: np
         nb = np.where(inside & (flat[order[at]] == ac * nx + bc), order[at], -1)
         datum = np.where(inside, log_u[ac, bc], log_g[side][along])
         faces.append((c, nb, np.where(nb >= 0, -np.inf, datum)))  # a neighbour in the batch is an unknown
-    labels, k = np.unique(k, return_inverse=True)
-    log_s = np.full(labels.size, -np.inf)
+    k = np.unique(k, return_inverse=True)[1]  # the sub-domains numbered 0 .. m - 1
+    log_s = np.full(int(k.max()) + 1, -np.inf)
     for c, _, datum in faces:
         np.maximum.at(log_s, k, np.where(c != 0, datum, -np.inf))
     if not np.isfinite(log_s).all():

@@ -28,10 +28,10 @@ import numpy as np
 import scipy.sparse.linalg as spl
 from pydantic import BaseModel, ConfigDict, Field as PydField
 
+from cosim.hugepages import no_huge_pages
 from cosim.progress import notice, working
 
 from .errors import FieldError
-from cosim.hugepages import no_huge_pages
 from .multigrid import SolveInfo, solve_multigrid
 from .problem import GridProblem, assemble
 from .workspace import Point, Shape, Workspace
