@@ -33,6 +33,7 @@ import numpy as np  # noqa: E402
 from numba.core import types as nbtypes  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
+from . import buffers  # noqa: E402
 from .problem import GridProblem  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -115,128 +116,127 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
             e[i, j] = _plus_neighbours(f[i, j], e, cx, cy, i, j) * inv_diag[i, j]
 
 
-def _sweep_py(e, f, cx, cy, inv_diag, first, chunks, zero, ptr, runs):  # pragma: no cover - compiled
+def _sweep_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma: no cover - compiled
     """One red-black sweep, colour ``first`` then the other, in a single pass over memory: the
     second colour of row i-1 is updated right after the first colour of row i.  Rows are split
-    into chunks (one per thread); the second colour of each chunk's edge rows waits for all
-    chunks' first colour."""
-    ny = e.shape[0]
+    into chunks ``parts[k] <= i < parts[k + 1]`` (one per thread, balanced by free cells, see
+    :func:`_partition`); the second colour of each chunk's edge rows waits for all chunks' first colour."""
     second = 1 - first
-    chunks = max(1, min(chunks, ny // 4))
-    for k in numba.prange(chunks):
-        a, b = k * ny // chunks, (k + 1) * ny // chunks
+    for k in numba.prange(parts.size - 1):
+        a, b = parts[k], parts[k + 1]
         for i in range(a, b):
             _row(e, f, cx, cy, inv_diag, i, first, zero, ptr, runs)
             if i - 1 > a:
                 _row(e, f, cx, cy, inv_diag, i - 1, second, False, ptr, runs)
-    for k in numba.prange(chunks):
-        a, b = k * ny // chunks, (k + 1) * ny // chunks
-        _row(e, f, cx, cy, inv_diag, a, second, False, ptr, runs)
+    for k in numba.prange(parts.size - 1):
+        a, b = parts[k], parts[k + 1]
+        if b > a:
+            _row(e, f, cx, cy, inv_diag, a, second, False, ptr, runs)
         if b - 1 > a:
             _row(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
 
 
-def _residual_py(e, f, cx, cy, diag, r, ptr, runs):  # pragma: no cover - compiled
+def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover - compiled
     """r = f - A e on free cells (r is left untouched, i.e. 0, on fixed cells, where f is 0 too)."""
-    for i in numba.prange(e.shape[0]):
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                r[i, j] = _plus_neighbours(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
+    for t in numba.prange(parts.size - 1):
+        for i in range(parts[t], parts[t + 1]):
+            for k in range(ptr[i], ptr[i + 1]):
+                for j in range(runs[k, 0], runs[k, 1]):
+                    r[i, j] = _plus_neighbours(f[i, j] - diag[i, j] * e[i, j], e, cx, cy, i, j)
 
 
-def _step_py(u, r, p, q, alpha, ptr, runs):  # pragma: no cover - compiled
+def _step_py(u, r, p, q, alpha, ptr, runs, parts):  # pragma: no cover - compiled
     """u += alpha p, r += alpha q on free cells; returns |r|^2 (one pass for CG)."""
-    ny, nx = u.shape
     acc = 0.0
-    for i in numba.prange(ny):
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                u[i, j] += alpha * p[i, j]
-                r[i, j] += alpha * q[i, j]
-                acc += r[i, j] * r[i, j]
+    for t in numba.prange(parts.size - 1):
+        for i in range(parts[t], parts[t + 1]):
+            for k in range(ptr[i], ptr[i + 1]):
+                for j in range(runs[k, 0], runs[k, 1]):
+                    u[i, j] += alpha * p[i, j]
+                    r[i, j] += alpha * q[i, j]
+                    acc += r[i, j] * r[i, j]
     return acc
 
 
-def _dot_py(a, b, ptr, runs):  # pragma: no cover - compiled
+def _dot_py(a, b, ptr, runs, parts):  # pragma: no cover - compiled
     """sum a b over free cells."""
-    ny, nx = a.shape
     acc = 0.0
-    for i in numba.prange(ny):
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                acc += a[i, j] * b[i, j]
+    for t in numba.prange(parts.size - 1):
+        for i in range(parts[t], parts[t + 1]):
+            for k in range(ptr[i], ptr[i + 1]):
+                for j in range(runs[k, 0], runs[k, 1]):
+                    acc += a[i, j] * b[i, j]
     return acc
 
 
-def _xpby_py(p, z, beta, ptr, runs):  # pragma: no cover - compiled
+def _xpby_py(p, z, beta, ptr, runs, parts):  # pragma: no cover - compiled
     """p = z + beta p on free cells."""
-    ny, nx = p.shape
-    for i in numba.prange(ny):
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                p[i, j] = z[i, j] + beta * p[i, j]
+    for t in numba.prange(parts.size - 1):
+        for i in range(parts[t], parts[t + 1]):
+            for k in range(ptr[i], ptr[i + 1]):
+                for j in range(runs[k, 0], runs[k, 1]):
+                    p[i, j] = z[i, j] + beta * p[i, j]
 
 
-def _restrict_py(r, rc, inv_w, links, ptrc, runsc):  # pragma: no cover - compiled
+def _restrict_py(r, rc, inv_w, links, ptrc, runsc, partsc):  # pragma: no cover - compiled
     """Transpose of the prolongation on the free coarse cells (``ptrc``, ``runsc``): each gathers the
     4 x 4 fine cells around it with bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
     ``inv_w``, where the fine cell's ``links`` allow it (r is 0 on fixed fine cells)."""
     ny, nx = r.shape
-    nyc = rc.shape[0]
-    for row in numba.prange(nyc):
-        ic = np.int64(row)
-        for k in range(ptrc[ic], ptrc[ic + 1]):
-            for jc in range(runsc[k, 0], runsc[k, 1]):
-                s = 0.0
-                for a in range(4):
-                    i = 2 * ic - 1 + a
-                    if i < 0 or i >= ny:
-                        continue
-                    yown = a == 1 or a == 2  # the fine row's own coarse row is ic (else its y neighbour)
-                    for b in range(4):
-                        j = 2 * jc - 1 + b
-                        if j < 0 or j >= nx:
+    for t in numba.prange(partsc.size - 1):
+        for ic in range(partsc[t], partsc[t + 1]):
+            for k in range(ptrc[ic], ptrc[ic + 1]):
+                for jc in range(runsc[k, 0], runsc[k, 1]):
+                    s = 0.0
+                    for a in range(4):
+                        i = 2 * ic - 1 + a
+                        if i < 0 or i >= ny:
                             continue
-                        v = r[i, j]
-                        if v == 0.0:
-                            continue
-                        fl = links[i, j]
-                        if b == 1 or b == 2:
-                            if yown:
-                                s += 0.5625 * v * inv_w[i, j]
-                            elif fl & 2:
-                                s += 0.1875 * v * inv_w[i, j]
-                        elif yown:
-                            if fl & 1:
-                                s += 0.1875 * v * inv_w[i, j]
-                        elif fl & 4:
-                            s += 0.0625 * v * inv_w[i, j]
-                rc[ic, jc] = s
+                        yown = a == 1 or a == 2  # the fine row's own coarse row is ic (else its y neighbour)
+                        for b in range(4):
+                            j = 2 * jc - 1 + b
+                            if j < 0 or j >= nx:
+                                continue
+                            v = r[i, j]
+                            if v == 0.0:
+                                continue
+                            fl = links[i, j]
+                            if b == 1 or b == 2:
+                                if yown:
+                                    s += 0.5625 * v * inv_w[i, j]
+                                elif fl & 2:
+                                    s += 0.1875 * v * inv_w[i, j]
+                            elif yown:
+                                if fl & 1:
+                                    s += 0.1875 * v * inv_w[i, j]
+                            elif fl & 4:
+                                s += 0.0625 * v * inv_w[i, j]
+                    rc[ic, jc] = s
 
 
-def _prolong_add_py(ec, e, inv_w, links, ptr, runs):  # pragma: no cover - compiled
+def _prolong_add_py(ec, e, inv_w, links, ptr, runs, parts):  # pragma: no cover - compiled
     """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, from the
     coarse neighbours ``links`` allows (bit 1: x, 2: y, 4: diagonal), the weights renormalized over
     active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the correction to zero
     as a Dirichlet one must."""
     ny, nx = e.shape
-    for row in numba.prange(ny):
-        i = np.int64(row)
-        ic = i // 2
-        ic2 = ic - 1 if i % 2 == 0 else ic + 1
-        for k in range(ptr[i], ptr[i + 1]):
-            for j in range(runs[k, 0], runs[k, 1]):
-                jc = j // 2
-                jc2 = jc - 1 if j % 2 == 0 else jc + 1
-                fl = links[i, j]
-                s = 0.5625 * ec[ic, jc]
-                if fl & 1:
-                    s += 0.1875 * ec[ic, jc2]
-                if fl & 2:
-                    s += 0.1875 * ec[ic2, jc]
-                if fl & 4:
-                    s += 0.0625 * ec[ic2, jc2]
-                e[i, j] += s * inv_w[i, j]
+    for t in numba.prange(parts.size - 1):
+        for i in range(parts[t], parts[t + 1]):
+            ic = i // 2
+            ic2 = ic - 1 if i % 2 == 0 else ic + 1
+            for k in range(ptr[i], ptr[i + 1]):
+                for j in range(runs[k, 0], runs[k, 1]):
+                    jc = j // 2
+                    jc2 = jc - 1 if j % 2 == 0 else jc + 1
+                    fl = links[i, j]
+                    s = 0.5625 * ec[ic, jc]
+                    if fl & 1:
+                        s += 0.1875 * ec[ic, jc2]
+                    if fl & 2:
+                        s += 0.1875 * ec[ic2, jc]
+                    if fl & 4:
+                        s += 0.0625 * ec[ic2, jc2]
+                    e[i, j] += s * inv_w[i, j]
 
 
 @numba.njit(cache=True)
@@ -299,6 +299,15 @@ PARALLEL_CELLS = 1 << 14  # levels with at least this many free cells use the th
 
 
 
+def _partition(ptr: np.ndarray, runs: np.ndarray, chunks: int) -> np.ndarray:
+    """Row bounds splitting the free cells into ``chunks`` nearly equal parts.  Splitting the rows evenly
+    left one thread idle wherever the free cells sit on one side of the box (the far half of a map, a
+    maze band): the 2048^2 V-cycle on half a grid took as long on 2 threads as on 1."""
+    before = np.concatenate(([0], np.cumsum(runs[:, 1] - runs[:, 0])))[ptr]  # free cells in the rows above
+    shares = before[-1] * np.arange(1, chunks) / chunks
+    return np.concatenate(([0], np.searchsorted(before, shares), [ptr.size - 1])).astype(np.int64)
+
+
 @dataclass
 class _Level:
     cx: np.ndarray
@@ -315,9 +324,19 @@ class _Level:
     cells: int  # free cells: what a kernel pass costs
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
 
+    _parts: tuple[int, np.ndarray] | None = None
+
     @property
     def parallel(self) -> bool:
         return self.cells >= PARALLEL_CELLS
+
+    @property
+    def parts(self) -> np.ndarray:
+        """Row bounds of the kernels' chunks: one per thread on a threaded level, balanced by free cells."""
+        chunks = numba.get_num_threads() if self.parallel else 1
+        if self._parts is None or self._parts[0] != chunks:
+            self._parts = (chunks, _partition(self.ptr, self.runs, chunks))
+        return self._parts[1]
 
     @property
     def kernels(self):
@@ -450,9 +469,10 @@ def _coarsen(lv: "_Level") -> "_Level":
     """The next coarser level."""
     ny, nx = lv.free.shape
     nyc, nxc = (ny + 1) // 2, (nx + 1) // 2
-    fixed_c, active_c = np.empty((nyc, nxc), np.bool_), np.empty((nyc, nxc), np.bool_)
+    fixed_c, active_c = buffers.empty((nyc, nxc), np.bool_), buffers.empty((nyc, nxc), np.bool_)
     _coarse_masks(lv.free, lv.active, fixed_c, active_c)
-    cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
+    cxc, cyc = buffers.zeros((nyc, nxc + 1)), buffers.zeros((nyc + 1, nxc))
+    ground_c = buffers.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
     _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     return _level(cxc, cyc, fixed_c, ground_c, active_c)
@@ -460,15 +480,24 @@ def _coarsen(lv: "_Level") -> "_Level":
 
 def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
            active: np.ndarray | None = None) -> _Level:
-    cx, cy = np.ascontiguousarray(cx, dtype=np.float64), np.ascontiguousarray(cy, dtype=np.float64)
+    cx, cy, fixed = _contiguous(cx, np.float64), _contiguous(cy, np.float64), _contiguous(fixed, np.bool_)
     shape = fixed.shape
-    diag, inv_diag, free = np.empty(shape), np.empty(shape), np.empty(shape, np.uint8)
+    diag, inv_diag, free = buffers.empty(shape), buffers.empty(shape), buffers.empty(shape, np.uint8)
     fine = active is None
-    active = np.empty(shape, np.bool_) if fine else active
-    _level_arrays(cx, cy, np.ascontiguousarray(fixed), ground, active, diag, inv_diag, free, fine)
+    active = buffers.empty(shape, np.bool_) if fine else active
+    _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine)
     ptr, runs = _free_runs(free)
-    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8), ptr, runs,
-                  int((runs[:, 1] - runs[:, 0]).sum()))
+    return _Level(cx, cy, diag, inv_diag, free, ground, active, buffers.empty(shape), buffers.zeros(shape, np.uint8),
+                  ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()))
+
+
+def _contiguous(a: np.ndarray, dtype: type) -> np.ndarray:
+    """``a`` itself if C-contiguous of ``dtype``, else a copy (from the buffer pool)."""
+    if a.flags.c_contiguous and a.dtype == dtype:
+        return a
+    out = buffers.empty(a.shape, dtype)
+    out[...] = a
+    return out
 
 
 @numba.njit(cache=True)
@@ -513,7 +542,7 @@ class MultigridPreconditioner:
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
-        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
+        self.levels = [_level(problem.cx, problem.cy, problem.fixed, buffers.zeros(problem.shape))]
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
         if inner_x.size and inner_y.size and (inner_x == inner_x.flat[0]).all() and (inner_y == inner_y.flat[0]).all():
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
@@ -531,9 +560,9 @@ class MultigridPreconditioner:
             log.warning("multigrid: coarsening stopped at a %dx%d level (%d free cells) because coarser cells would "
                         "merge regions separated by walls; that level is factorized by sparse LU (slower than "
                         "multigrid, memory grows with it)", *self.levels[-1].free.shape, self._coarse_cells.size)
-        self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
-        self._f = [np.zeros(lv.diag.shape) for lv in self.levels]
-        self._e = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._r = [buffers.zeros(lv.diag.shape) for lv in self.levels]
+        self._f = [buffers.zeros(lv.diag.shape) for lv in self.levels]
+        self._e = [buffers.zeros(lv.diag.shape) for lv in self.levels]
 
     def _coarse_inverse(self) -> None:
         lv = self.levels[-1]
@@ -567,18 +596,18 @@ class MultigridPreconditioner:
                 else self._coarse_pinv @ rhs
             return e
         sweep, residual, _, prolong, cx, cy = lv.kernels
+        parts = lv.parts
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
-        chunks = numba.get_num_threads() if lv.parallel else 1
         for n in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 0, chunks, n == 0, lv.ptr, lv.runs)  # the first from e = 0: no fill
+            sweep(e, f, cx, cy, lv.inv_diag, 0, n == 0, lv.ptr, lv.runs, parts)  # the first from e = 0: no fill
         r = self._r[k]
-        residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs)
-        nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs)
+        residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
+        nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs, nxt.parts)
         ec = self._cycle(k + 1, fc)
-        prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs)
+        prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs, parts)
         for _ in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 1, chunks, False, lv.ptr, lv.runs)
+            sweep(e, f, cx, cy, lv.inv_diag, 1, False, lv.ptr, lv.runs, parts)
         return e
 
     def apply(self, r: np.ndarray) -> np.ndarray:
@@ -589,13 +618,13 @@ class MultigridPreconditioner:
         """``f - A_ff e`` on the free cells of the finest level (``out`` is left as it is on fixed cells)."""
         lv = self.levels[0]
         kernels = lv.kernels
-        kernels[1](e, f, kernels[4], kernels[5], lv.diag, out, lv.ptr, lv.runs)
+        kernels[1](e, f, kernels[4], kernels[5], lv.diag, out, lv.ptr, lv.runs, lv.parts)
         return out
 
     def dot(self, a: np.ndarray, b: np.ndarray) -> float:
         """sum a b over the free cells of the finest level."""
         lv = self.levels[0]
-        return _DOT[int(lv.parallel)](a, b, lv.ptr, lv.runs)
+        return _DOT[int(lv.parallel)](a, b, lv.ptr, lv.runs, lv.parts)
 
 
 @dataclass(frozen=True)
@@ -612,7 +641,7 @@ class SolveInfo:
 
 def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> np.ndarray:
     """b of ``A_ff u_f = b``: couplings of free cells to fixed values (``u0``) and to the edge ghosts."""
-    b = mg.residual(u0, np.zeros(u0.shape), np.zeros(u0.shape))  # the stencil reads fixed neighbours' values
+    b = mg.residual(u0, buffers.zeros(u0.shape), buffers.zeros(u0.shape))  # the stencil reads fixed neighbours' values
     g = problem.edge_values()
     b[:, 0] += problem.cx[:, 0] * g["left"]
     b[:, -1] += problem.cx[:, -1] * g["right"]
@@ -625,22 +654,29 @@ def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> 
 def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | None = None,
                     max_iter: int = 200) -> tuple[np.ndarray, SolveInfo]:
     """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``)."""
+    with buffers.reuse():  # the work arrays of consecutive solves share memory (see cosim.fields.buffers)
+        return _pcg(problem, tol, x0, max_iter)
+
+
+def _pcg(problem: GridProblem, tol: float, x0: np.ndarray | None, max_iter: int) -> tuple[np.ndarray, SolveInfo]:
     t0 = time.perf_counter()
     mg = MultigridPreconditioner(problem)
     lv = mg.levels[0]
     k = int(lv.parallel)
-    runs = (lv.ptr, lv.runs)
+    runs = (lv.ptr, lv.runs, lv.parts)
     _step, _dot, _xpby = _STEP[k], _DOT[k], _XPBY[k]
     free = lv.free.view(np.bool_)
     u0 = problem.initial()
     b = _load(problem, mg, u0)
     b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
-    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros(b.shape)
-    r = mg.residual(x, b, np.zeros(b.shape))  # every vector is 0 on fixed cells: the kernels visit only free ones
+    x = buffers.zeros(b.shape)
+    if x0 is not None:
+        np.copyto(x, x0, where=free)
+    r = mg.residual(x, b, buffers.zeros(b.shape))  # every vector is 0 on fixed cells: the kernels visit only free ones
     z = mg.apply(r)
-    p = z.copy()
-    q = np.zeros(b.shape)
-    zero = np.zeros(b.shape)  # read only: calloc pages, never touched
+    p = buffers.empty(b.shape)
+    p[...] = z
+    q, zero = buffers.zeros(b.shape), buffers.zeros(b.shape)
     rz = _dot(r, z, *runs)
     res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
     it = 0
