@@ -1,11 +1,13 @@
-"""Reusing the large work arrays of consecutive field solves instead of allocating them fresh.
+"""The large work arrays of field solves: mapped in one call, and reused by consecutive solves.
 
 A fresh array's memory is mapped by the kernel on first touch, page by page (numpy's huge-page
-advice is off, see :mod:`cosim.hugepages`): the cluttered 2048^2 rescaled solve touched 2 GB of
-fresh pages per solve (500 000 page faults, 1.1-1.3 s of system time in a 5.5 s solve).  Inside
-``reuse()``, :func:`empty` and :func:`zeros` hand out arrays carved from buffers that earlier solves
-in the same block gave back (each :func:`reuse` block gives back what it took when it ends); the
-outermost block frees them all.  Outside any block, and for small arrays, they are numpy's.
+advice is off, see :mod:`cosim.hugepages`), and on these virtual machines a page fault is slow:
+touching a fresh 32 MB array took 140-275 ms, against 15 ms for a mapping populated in one call
+(``MAP_POPULATE``, zero-filled by the kernel); the cluttered 2048^2 rescaled solve touched 2 GB of
+fresh pages (500 000 page faults).  :func:`fresh` allocates that way.  Inside ``reuse()``,
+:func:`empty` and :func:`zeros` hand out arrays carved from buffers that earlier solves in the same
+block gave back (each :func:`reuse` block gives back what it took when it ends); the outermost block
+frees them all.  Outside any block they are fresh arrays; small arrays are numpy's.
 
 An array from the pool is valid only inside the block that took it: callers return copies.
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import mmap
 import threading
 from collections.abc import Iterator
 
@@ -48,23 +51,51 @@ def reuse() -> Iterator[None]:
             _pool.free.clear()
 
 
+def _mapped(nbytes: int) -> np.ndarray:
+    """``nbytes`` zero bytes in a mapping populated at once (plain numpy where ``MAP_POPULATE`` is missing)."""
+    flags = getattr(mmap, "MAP_POPULATE", None)
+    if flags is None:
+        return np.zeros(nbytes, np.uint8)
+    return np.frombuffer(mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | flags), np.uint8)
+
+
+def fresh(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
+    """A zero array of its own (not pooled), mapped in one call when large."""
+    dtype = np.dtype(dtype)
+    nbytes = math.prod(shape) * dtype.itemsize
+    if nbytes < POOLED_BYTES:
+        return np.zeros(shape, dtype)
+    return _mapped(nbytes).view(dtype).reshape(shape)
+
+
+def _take(shape: tuple[int, ...], dtype: np.dtype) -> tuple[np.ndarray, bool]:
+    """An array from the pool, and whether it is known to be zero (a new mapping)."""
+    nbytes = math.prod(shape) * dtype.itemsize
+    fits = [k for k, b in enumerate(_pool.free) if nbytes <= b.size <= WASTE * nbytes]
+    zero = not fits
+    buf = _pool.free.pop(min(fits, key=lambda k: _pool.free[k].size)) if fits else _mapped(nbytes)
+    _pool.taken.append(buf)
+    return buf[:nbytes].view(dtype).reshape(shape), zero
+
+
 def empty(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
     """An uninitialized array (from the pool inside :func:`reuse`)."""
     dtype = np.dtype(dtype)
-    nbytes = math.prod(shape) * dtype.itemsize
-    if _pool.depth == 0 or nbytes < POOLED_BYTES:
+    if math.prod(shape) * dtype.itemsize < POOLED_BYTES:
         return np.empty(shape, dtype)
-    fits = [k for k, b in enumerate(_pool.free) if nbytes <= b.size <= WASTE * nbytes]
-    if fits:
-        buf = _pool.free.pop(min(fits, key=lambda k: _pool.free[k].size))
-    else:
-        buf = np.empty(nbytes, np.uint8)
-    _pool.taken.append(buf)
-    return buf[:nbytes].view(dtype).reshape(shape)
+    if _pool.depth == 0:
+        return fresh(shape, dtype)
+    return _take(shape, dtype)[0]
 
 
 def zeros(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
-    """A zero array (from the pool inside :func:`reuse`, zeroed)."""
-    out = empty(shape, dtype)
-    out.fill(0)
+    """A zero array (from the pool inside :func:`reuse`)."""
+    dtype = np.dtype(dtype)
+    if math.prod(shape) * dtype.itemsize < POOLED_BYTES:
+        return np.zeros(shape, dtype)
+    if _pool.depth == 0:
+        return fresh(shape, dtype)
+    out, zero = _take(shape, dtype)
+    if not zero:
+        out.fill(0)
     return out

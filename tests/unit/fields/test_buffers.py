@@ -1,5 +1,5 @@
 """The work-array pool: arrays taken inside one block never share memory, a later block reuses what an
-earlier one gave back, and nothing is pooled outside a block."""
+earlier one gave back, and nothing is pooled outside a block (large arrays there are fresh zeroed mappings)."""
 
 import numpy as np
 
@@ -26,8 +26,11 @@ def test_live_arrays_do_not_overlap_and_come_back_zeroed():
 def test_small_arrays_and_arrays_outside_a_block_are_numpys():
     with buffers.reuse():
         assert buffers.empty((10, 10)).base is None  # not a view of a pooled buffer
-    outside = buffers.zeros(BIG)
-    assert outside.base is None and outside.dtype == np.float64 and (outside == 0).all()
+    outside, mine = buffers.zeros(BIG), buffers.fresh(BIG, np.int32)
+    assert buffers._pool.taken == [] and buffers._pool.free == []  # not pooled
+    assert outside.dtype == np.float64 and (outside == 0).all() and mine.dtype == np.int32 and (mine == 0).all()
+    outside[3, 4], mine[-1, -1] = 2.5, 7  # writable mappings of their own
+    assert outside.sum() == 2.5 and mine.sum() == 7 and not np.shares_memory(outside, mine)
 
 
 def test_the_outermost_block_frees_the_pool():
