@@ -50,10 +50,10 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
-from scipy import ndimage
 
 from . import buffers
 from .errors import FieldError
+from .multigrid import _free_runs
 from .problem import GridProblem
 
 log = logging.getLogger(__name__)
@@ -85,8 +85,8 @@ class StageInfo:
 def _steps(mask, seeds, limit):  # pragma: no cover - compiled
     """4-neighbour steps from ``seeds`` within ``mask`` (breadth-first), ``limit + 1`` beyond ``limit``."""
     ny, nx = mask.shape
-    dist = np.full((ny, nx), limit + 1, np.int64)
-    queue = np.empty(ny * nx, np.int64)
+    dist = np.full((ny, nx), limit + 1, np.int32)  # 32-bit: half the memory to touch (grids below 2^31 cells)
+    queue = np.empty(ny * nx, np.int32)
     head = tail = 0
     for i in range(ny):
         for j in range(nx):
@@ -108,6 +108,62 @@ def _steps(mask, seeds, limit):  # pragma: no cover - compiled
                 queue[tail] = a * nx + b
                 tail += 1
     return dist
+
+
+@numba.njit(cache=True)
+def _root(parent, k):  # pragma: no cover - compiled
+    while parent[k] != k:
+        parent[k] = parent[parent[k]]
+        k = parent[k]
+    return k
+
+
+@numba.njit(cache=True)
+def _components(todo):  # pragma: no cover - compiled
+    """4-connected components of ``todo``: labels (1, 2, ... in raster order of their first cell, 0 off
+    ``todo``: the numbering of ``scipy.ndimage.label``), and per label its size and bounding box
+    (size, first row, last row + 1, first column, last column + 1; row 0 unused).  The cells are
+    taken as runs along rows, joined where runs of adjacent rows overlap (union-find): one pass
+    over the grid, then work in proportion to the runs (label + bincount + find_objects took 12 ms
+    a stage at 980^2, a breadth-first search 27 ms)."""
+    ny, nx = todo.shape
+    ptr, runs = _free_runs(todo)
+    n = runs.shape[0]
+    parent = np.arange(n)
+    for i in range(1, ny):  # join the runs of row i with the overlapping runs of row i - 1
+        p, q = ptr[i - 1], ptr[i]
+        while p < ptr[i] and q < ptr[i + 1]:
+            if runs[p, 1] > runs[q, 0] and runs[q, 1] > runs[p, 0]:
+                a, b = _root(parent, p), _root(parent, q)
+                if a != b:
+                    parent[max(a, b)] = min(a, b)  # the root is a component's first run (raster order)
+            if runs[p, 1] < runs[q, 1]:
+                p += 1
+            else:
+                q += 1
+    label_of = np.zeros(n, np.int32)
+    count = 0
+    for k in range(n):  # roots come first in raster order: number them as they appear
+        r = _root(parent, k)
+        if r == k:
+            count += 1
+            label_of[k] = count
+        else:
+            label_of[k] = label_of[r]
+    labels = np.zeros((ny, nx), np.int32)
+    boxes = np.zeros((count + 1, 5), np.int64)
+    boxes[:, 1] = boxes[:, 3] = np.iinfo(np.int64).max
+    for i in range(ny):
+        for k in range(ptr[i], ptr[i + 1]):
+            c, a, b = label_of[k], runs[k, 0], runs[k, 1]
+            labels[i, a:b] = c
+            boxes[c, 0] += b - a
+            boxes[c, 1] = min(boxes[c, 1], i)
+            boxes[c, 2] = i + 1
+            boxes[c, 3] = min(boxes[c, 3], a)
+            boxes[c, 4] = max(boxes[c, 4], b)
+    boxes[0, 1:] = 0
+    return labels, boxes
 
 
 def _dilate4(mask: np.ndarray) -> np.ndarray:
@@ -171,7 +227,8 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
             rs, cs = rs2, cs2
             band, data, near_cut, dist, known = band[off], data[off], near_cut[off], dist[off], known[off]
     log_s = float(known[data].max())
-    values = np.where(data, np.exp(np.where(data, known - log_s, 0.0)), 0.0)
+    values = np.zeros(data.shape)
+    values[data] = np.exp(known[data] - log_s)
     g = problem.edge_values()
     ghost = {"left": rescaled(g["left"][rs], log_s) if cs.start == 0 else np.zeros(rs.stop - rs.start),
              "right": rescaled(g["right"][rs], log_s) if cs.stop == nx else np.zeros(rs.stop - rs.start),
@@ -180,7 +237,11 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
     local = GridProblem(problem.cx[rs, cs.start:cs.stop + 1], problem.cy[rs.start:rs.stop + 1, cs], ~band,
                         values, np.zeros(band.shape, bool), ghost)
     g0 = guess[rs, cs]
-    x0 = np.exp(np.where(band, g0, -np.inf) - log_s) if np.isfinite(g0[band]).any() else None
+    seeded = band & np.isfinite(g0)
+    x0 = None
+    if seeded.any():
+        x0 = np.zeros(band.shape)
+        x0[seeded] = np.exp(g0[seeded] - log_s)
     return _Piece(local, (rs, cs), log_s, near_cut, dist, x0)
 
 
@@ -188,11 +249,12 @@ def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int
            direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
     """The next stage: a band piece per sub-domain (4-connected component of ``todo``) larger than
     ``direct_cells``, and the cells (rows, columns, labels) of the smaller ones, or None if none."""
-    labels, count = ndimage.label(todo)
-    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    labels, boxes = _components(todo)
     pieces, small = [], []
-    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
-        if sizes[k] > direct_cells:
+    for k in range(1, boxes.shape[0]):
+        size, r0, r1, c0, c1 = boxes[k]
+        sl = (slice(int(r0), int(r1)), slice(int(c0), int(c1)))
+        if size > direct_cells:
             pieces.append(_piece(problem, log_u, labels, k, sl, depth, guess))
         else:
             i, j = np.nonzero(labels[sl] == k)
