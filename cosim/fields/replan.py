@@ -36,7 +36,7 @@ class Replanner:
 
     def __init__(self, ws: Workspace, dense: bool | None = None):
         self.ws = ws
-        cx, cy = face_conductances(ws, np.ones((ws.ny, ws.nx)), dirichlet_edges=True)
+        cx, cy = face_conductances(ws, 1.0, dirichlet_edges=True)
         zeros = np.zeros((ws.ny, ws.nx))
         a, _, self.cells = assemble(GridProblem(cx, cy, ws.blocked.copy(), zeros, np.zeros_like(ws.blocked)))
         self.index = -np.ones(ws.ny * ws.nx, np.int64)

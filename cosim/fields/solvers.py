@@ -81,19 +81,25 @@ class GridSolution:
     switch_residual: float = 0.0
 
 
-def face_conductances(ws: Workspace, k: np.ndarray, dirichlet_edges: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Faces of div(k grad V) (eq 6): harmonic mean of the two cells' k, scaled for the cell aspect."""
+def face_conductances(ws: Workspace, k: "np.ndarray | float", dirichlet_edges: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Faces of div(k grad V) (eq 6): harmonic mean of the two cells' k, scaled for the cell aspect
+    (``k`` a scalar: the same on every cell, so every interior face is k)."""
     rx, ry = ws.hy / ws.hx, ws.hx / ws.hy
-    with np.errstate(invalid="ignore", divide="ignore"):
-        hx = np.nan_to_num(2 * k[:, :-1] * k[:, 1:] / (k[:, :-1] + k[:, 1:]))
-        hy = np.nan_to_num(2 * k[:-1, :] * k[1:, :] / (k[:-1, :] + k[1:, :]))
-    cx = np.zeros((ws.ny, ws.nx + 1))
-    cy = np.zeros((ws.ny + 1, ws.nx))
-    cx[:, 1:-1] = rx * hx
-    cy[1:-1, :] = ry * hy
+    if np.ndim(k) == 0:
+        cx, cy = np.full((ws.ny, ws.nx + 1), rx * float(k)), np.full((ws.ny + 1, ws.nx), ry * float(k))
+        cx[:, [0, -1]], cy[[0, -1], :] = 0.0, 0.0
+    else:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hx = np.nan_to_num(2 * k[:, :-1] * k[:, 1:] / (k[:, :-1] + k[:, 1:]))
+            hy = np.nan_to_num(2 * k[:-1, :] * k[1:, :] / (k[:-1, :] + k[1:, :]))
+        cx = np.zeros((ws.ny, ws.nx + 1))
+        cy = np.zeros((ws.ny + 1, ws.nx))
+        cx[:, 1:-1] = rx * hx
+        cy[1:-1, :] = ry * hy
     if dirichlet_edges:
-        cx[:, 0], cx[:, -1] = 2 * rx * k[:, 0], 2 * rx * k[:, -1]
-        cy[0, :], cy[-1, :] = 2 * ry * k[0, :], 2 * ry * k[-1, :]
+        edge = (lambda side: k) if np.ndim(k) == 0 else (lambda side: k[side])
+        cx[:, 0], cx[:, -1] = 2 * rx * edge((slice(None), 0)), 2 * rx * edge((slice(None), -1))
+        cy[0, :], cy[-1, :] = 2 * ry * edge((0, slice(None))), 2 * ry * edge((-1, slice(None)))
     return cx, cy
 
 
@@ -115,7 +121,7 @@ def build_problem(ws: Workspace, spec: SolverSpec,
     target = ws.cell_of(ws.target)
     unreachable = ws.blocked | ~ws.reachable()
     if spec.method in ("dirichlet", "directional"):
-        cx, cy = face_conductances(ws, np.ones(shape), dirichlet_edges=True)
+        cx, cy = face_conductances(ws, 1.0, dirichlet_edges=True)
         if sigma is not None:
             cx[:, 1:-1] *= sigma[0]
             cy[1:-1, :] *= sigma[1]
