@@ -33,7 +33,6 @@ import numpy as np  # noqa: E402
 from numba.core import types as nbtypes  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
-from . import buffers  # noqa: E402
 from .problem import GridProblem  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -515,10 +514,9 @@ def _coarsen(lv: "_Level") -> "_Level":
     """The next coarser level."""
     ny, nx = lv.free.shape
     nyc, nxc = (ny + 1) // 2, (nx + 1) // 2
-    fixed_c, active_c = buffers.empty((nyc, nxc), np.bool_), buffers.empty((nyc, nxc), np.bool_)
+    fixed_c, active_c = np.empty((nyc, nxc), np.bool_), np.empty((nyc, nxc), np.bool_)
     _coarse_masks(lv.free, lv.active, fixed_c, active_c)
-    cxc, cyc = buffers.zeros((nyc, nxc + 1)), buffers.zeros((nyc + 1, nxc))
-    ground_c = buffers.zeros((nyc, nxc))
+    cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
     _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     return _level(cxc, cyc, fixed_c, ground_c, active_c)
@@ -526,24 +524,16 @@ def _coarsen(lv: "_Level") -> "_Level":
 
 def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
            active: np.ndarray | None = None) -> _Level:
-    cx, cy, fixed = _contiguous(cx, np.float64), _contiguous(cy, np.float64), _contiguous(fixed, np.bool_)
+    cx, cy = np.ascontiguousarray(cx, dtype=np.float64), np.ascontiguousarray(cy, dtype=np.float64)
+    fixed = np.ascontiguousarray(fixed)
     shape = fixed.shape
-    diag, inv_diag, free = buffers.empty(shape), buffers.empty(shape), buffers.empty(shape, np.uint8)
+    diag, inv_diag, free = np.empty(shape), np.empty(shape), np.empty(shape, np.uint8)
     fine = active is None
-    active = buffers.empty(shape, np.bool_) if fine else active
+    active = np.empty(shape, np.bool_) if fine else active
     _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine)
     ptr, runs = _free_runs(free)
-    return _Level(cx, cy, diag, inv_diag, free, ground, active, buffers.empty(shape), buffers.zeros(shape, np.uint8),
+    return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8),
                   ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()))
-
-
-def _contiguous(a: np.ndarray, dtype: type) -> np.ndarray:
-    """``a`` itself if C-contiguous of ``dtype``, else a copy (from the buffer pool)."""
-    if a.flags.c_contiguous and a.dtype == dtype:
-        return a
-    out = buffers.empty(a.shape, dtype)
-    out[...] = a
-    return out
 
 
 @numba.njit(cache=True)
@@ -588,7 +578,7 @@ class MultigridPreconditioner:
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
-        self.levels = [_level(problem.cx, problem.cy, problem.fixed, buffers.zeros(problem.shape))]
+        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
         if inner_x.size and inner_y.size and (inner_x == inner_x.flat[0]).all() and (inner_y == inner_y.flat[0]).all():
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
@@ -606,9 +596,9 @@ class MultigridPreconditioner:
             log.warning("multigrid: coarsening stopped at a %dx%d level (%d free cells) because coarser cells would "
                         "merge regions separated by walls; that level is factorized by sparse LU (slower than "
                         "multigrid, memory grows with it)", *self.levels[-1].free.shape, self._coarse_cells.size)
-        self._r = [buffers.zeros(lv.diag.shape) for lv in self.levels]
-        self._f = [buffers.zeros(lv.diag.shape) for lv in self.levels]
-        self._e = [buffers.zeros(lv.diag.shape) for lv in self.levels]
+        self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._f = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._e = [np.zeros(lv.diag.shape) for lv in self.levels]
 
     def _coarse_inverse(self) -> None:
         lv = self.levels[-1]
@@ -687,7 +677,7 @@ class SolveInfo:
 
 def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> np.ndarray:
     """b of ``A_ff u_f = b``: couplings of free cells to fixed values (``u0``) and to the edge ghosts."""
-    b = buffers.zeros(u0.shape)
+    b = np.zeros(u0.shape)
     mg.residual(u0, 0.0, b)  # the stencil reads fixed neighbours' values
     g = problem.edge_values()
     b[:, 0] += problem.cx[:, 0] * g["left"]
@@ -701,11 +691,6 @@ def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> 
 def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | None = None,
                     max_iter: int = 200) -> tuple[np.ndarray, SolveInfo]:
     """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``)."""
-    with buffers.reuse():  # the work arrays of consecutive solves share memory (see cosim.fields.buffers)
-        return _pcg(problem, tol, x0, max_iter)
-
-
-def _pcg(problem: GridProblem, tol: float, x0: np.ndarray | None, max_iter: int) -> tuple[np.ndarray, SolveInfo]:
     t0 = time.perf_counter()
     mg = MultigridPreconditioner(problem)
     lv = mg.levels[0]
@@ -716,15 +701,12 @@ def _pcg(problem: GridProblem, tol: float, x0: np.ndarray | None, max_iter: int)
     u0 = problem.initial()
     b = _load(problem, mg, u0)
     b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
-    x = buffers.zeros(b.shape)
-    if x0 is not None:
-        np.copyto(x, x0, where=free)
-    r = buffers.zeros(b.shape)
+    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros(b.shape)
+    r = np.zeros(b.shape)
     mg.residual(x, b, r)  # every vector is 0 on fixed cells: the kernels visit only free ones
     z = mg.apply(r)
-    p = buffers.empty(b.shape)
-    p[...] = z
-    q = buffers.zeros(b.shape)
+    p = z.copy()
+    q = np.zeros(b.shape)
     rz = _dot(r, z, *runs)
     res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
     it = 0

@@ -51,7 +51,6 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 
-from . import buffers
 from .errors import FieldError
 from .multigrid import _free_runs
 from .problem import GridProblem
@@ -321,11 +320,6 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
     Sub-domains of at most ``direct_cells`` free cells are solved together by one sparse LU
     (:func:`_solve_small`).
     """
-    with buffers.reuse():  # every stage's solves reuse the work arrays of the last (see cosim.fields.buffers)
-        return _solve_log_u(problem, solve_piece, direct_cells)
-
-
-def _solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int) -> tuple[np.ndarray, StageInfo]:
     t0 = time.perf_counter()
     log_u = np.full(problem.shape, -np.inf)
     known = problem.fixed & (problem.values > 0)
