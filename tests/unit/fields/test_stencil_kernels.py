@@ -1,0 +1,65 @@
+"""The multigrid's stencil kernels against a numpy computation of the same formulas: the residual
+f - A e and one red-black Gauss-Seidel sweep, on free cells that touch all four edges of the grid
+(the kernels update cells with four in-grid neighbours without bounds tests, and the others with
+them), for face arrays and for the scalar conductance of a uniform level, serial and threaded."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from cosim.fields import multigrid as mgmod
+
+
+def _neighbours(e: np.ndarray, cx, cy) -> np.ndarray:
+    """sum over in-grid neighbours of face conductance x e (fixed cells hold e = 0)."""
+    ny, nx = e.shape
+    cx = np.broadcast_to(cx, (ny, nx + 1)) if np.ndim(cx) == 0 else cx
+    cy = np.broadcast_to(cy, (ny + 1, nx)) if np.ndim(cy) == 0 else cy
+    s = np.zeros_like(e)
+    s[:, 1:] += cx[:, 1:-1] * e[:, :-1]
+    s[:, :-1] += cx[:, 1:-1] * e[:, 1:]
+    s[1:, :] += cy[1:-1, :] * e[:-1, :]
+    s[:-1, :] += cy[1:-1, :] * e[1:, :]
+    return s
+
+
+def _case(seed: int, ny: int, nx: int, uniform: bool):
+    rng = np.random.default_rng(seed)
+    fixed = rng.random((ny, nx)) < 0.25
+    fixed[0, 0] = fixed[-1, -1] = False  # free cells in the corners: edge rows and columns at both ends
+    cx = np.full((ny, nx + 1), 1.0) if uniform else rng.uniform(0.5, 2.0, (ny, nx + 1))
+    cy = np.full((ny + 1, nx), 1.0) if uniform else rng.uniform(0.5, 2.0, (ny + 1, nx))
+    cx[:, [0, -1]], cy[[0, -1], :] = 2.0, 2.0  # Dirichlet edge faces
+    lv = mgmod._level(cx, cy, fixed, np.zeros((ny, nx)))
+    free = lv.free != 0
+    e = np.where(free, rng.normal(size=(ny, nx)), 0.0)
+    f = np.where(free, rng.normal(size=(ny, nx)), 0.0)
+    faces = (1.0, 1.0) if uniform else (lv.cx, lv.cy)
+    return lv, free, e, f, faces
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 23), st.integers(2, 23), st.booleans(), st.integers(0, 1),
+       st.integers(0, 1))
+def test_residual_and_sweep_match_numpy(seed, ny, nx, uniform, first, parallel):
+    lv, free, e, f, (cx, cy) = _case(seed, ny, nx, uniform)
+    parts = mgmod._partition(lv.ptr, lv.runs, 3 if parallel else 1)
+    scale = 1.0 + np.abs(f).max() + 8 * np.abs(e).max()
+    r = np.zeros_like(e)
+    dot = mgmod._RESIDUAL[parallel](e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
+    expected = np.where(free, f - lv.diag * e + _neighbours(e, cx, cy), 0.0)
+    assert np.abs(r - expected).max() <= 1e-13 * scale
+    assert dot == pytest.approx(float((e * expected).sum()), rel=1e-12, abs=1e-12 * scale * e.size)
+    zero_f = np.zeros_like(e)  # f given as the scalar 0: q = -A e
+    assert np.abs(mgmod._RESIDUAL[parallel](e, 0.0, cx, cy, lv.diag, zero_f, lv.ptr, lv.runs, parts)
+                  - float((e * np.where(free, -lv.diag * e + _neighbours(e, cx, cy), 0.0)).sum())) <= 1e-11 * scale ** 2
+    i, j = np.indices(e.shape)
+    colour = [free & ((i + j) % 2 == c) for c in (0, 1)]
+    for zero in (False, True):
+        start = np.zeros_like(e) if zero else e
+        swept = start.copy()
+        mgmod._SWEEP[parallel](swept, f, cx, cy, lv.inv_diag, first, zero, lv.ptr, lv.runs, parts)
+        ref = start.copy()
+        for c in (first, 1 - first):  # red-black: each colour from the other's current values
+            ref = np.where(colour[c], (f + _neighbours(ref, cx, cy)) * lv.inv_diag, ref)
+        assert np.abs(swept - ref).max() <= 1e-13 * scale
