@@ -646,6 +646,11 @@ class MultigridPreconditioner:
             sweep(e, f, cx, cy, lv.inv_diag, 1, False, lv.ptr, lv.runs, parts)
         return e
 
+    @property
+    def fine_residual_buffer(self) -> np.ndarray:
+        """The finest level's residual array, overwritten by every :meth:`apply` (0 on fixed cells)."""
+        return self._r[0]
+
     def apply(self, r: np.ndarray) -> np.ndarray:
         """Approximate ``A_ff^{-1} r`` (r zero on fixed cells); returns an internal buffer."""
         return self._cycle(0, r)
@@ -706,7 +711,7 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     mg.residual(x, b, r)  # every vector is 0 on fixed cells: the kernels visit only free ones
     z = mg.apply(r)
     p = z.copy()
-    q = np.zeros(b.shape)
+    q = mg.fine_residual_buffer  # dead while a V-cycle runs, so the two share it (one grid array less to touch)
     rz = _dot(r, z, *runs)
     res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
     it = 0
@@ -722,4 +727,5 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
         rz = rz_new
     mg.residual(x, b, q)
     true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
-    return np.where(free, x, u0), SolveInfo(it, true, time.perf_counter() - t0)
+    np.copyto(x, u0, where=~free)  # the fixed values, in place (x is 0 there until now: the kernels read it)
+    return x, SolveInfo(it, true, time.perf_counter() - t0)
