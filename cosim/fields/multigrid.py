@@ -662,11 +662,6 @@ class MultigridPreconditioner:
         kernels = lv.kernels
         return kernels[1](e, f, kernels[4], kernels[5], lv.diag, out, lv.ptr, lv.runs, lv.parts)
 
-    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
-        """sum a b over the free cells of the finest level."""
-        lv = self.levels[0]
-        return _DOT[int(lv.parallel)](a, b, lv.ptr, lv.runs, lv.parts)
-
 
 @dataclass(frozen=True)
 class SolveInfo:

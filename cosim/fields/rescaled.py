@@ -245,9 +245,10 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
 
 
 def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int, guess: np.ndarray,
-           direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+           direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray, np.ndarray] | None, int]:
     """The next stage: a band piece per sub-domain (4-connected component of ``todo``) larger than
-    ``direct_cells``, and the cells (rows, columns, labels) of the smaller ones, or None if none."""
+    ``direct_cells``, the cells (rows, columns, labels) of the smaller ones (None if none), and how many
+    sub-domains there are."""
     labels, boxes = _components(todo)
     pieces, small = [], []
     for k in range(1, boxes.shape[0]):
@@ -258,7 +259,7 @@ def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int
         else:
             i, j = np.nonzero(labels[sl] == k)
             small.append((i + sl[0].start, j + sl[1].start, np.full(i.size, k)))
-    return pieces, (tuple(np.concatenate(a) for a in zip(*small)) if small else None)
+    return pieces, (tuple(np.concatenate(a) for a in zip(*small)) if small else None), boxes.shape[0] - 1
 
 
 SolveFn = Callable[[GridProblem, "np.ndarray | None"], tuple[np.ndarray, object, float]]  # -> (u, info, resolved level)
@@ -337,7 +338,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
         pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
         batch = None
     else:  # a long maze: the first stage is a band around the data, as the later ones
-        pieces, batch = _split(problem, log_u, free, depth, guess, direct_cells)
+        pieces, batch, _ = _split(problem, log_u, free, depth, guess, direct_cells)
     stages = solves = iterations = 0
     worst = 0.0
     while pieces or batch is not None:
@@ -379,9 +380,9 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
         log.debug("rescaled solve: stage %d reached %d steps, next depth %d", stages, reached, depth)
         pieces, batch = [], None
         if todo.any():
-            pieces, batch = _split(problem, log_u, todo, depth, guess, direct_cells)
+            pieces, batch, regions = _split(problem, log_u, todo, depth, guess, direct_cells)
             elapsed = time.perf_counter() - t0
             (log.info if elapsed > PROGRESS_AFTER else log.debug)(
                 "rescaled solve: stage %d done after %.1f s, %d of %d free cells left in %d sub-domains",
-                stages, elapsed, int(todo.sum()), n_free, len(pieces) + (0 if batch is None else np.unique(batch[2]).size))
+                stages, elapsed, int(todo.sum()), n_free, regions)
     return log_u, StageInfo(stages, solves, iterations, worst, time.perf_counter() - t0)

@@ -97,9 +97,9 @@ def face_conductances(ws: Workspace, k: "np.ndarray | float", dirichlet_edges: b
         cx[:, 1:-1] = rx * hx
         cy[1:-1, :] = ry * hy
     if dirichlet_edges:
-        edge = (lambda side: k) if np.ndim(k) == 0 else (lambda side: k[side])
-        cx[:, 0], cx[:, -1] = 2 * rx * edge((slice(None), 0)), 2 * rx * edge((slice(None), -1))
-        cy[0, :], cy[-1, :] = 2 * ry * edge((0, slice(None))), 2 * ry * edge((-1, slice(None)))
+        k = np.broadcast_to(k, (ws.ny, ws.nx))  # a scalar k as a view: the edge cells' values
+        cx[:, 0], cx[:, -1] = 2 * rx * k[:, 0], 2 * rx * k[:, -1]
+        cy[0, :], cy[-1, :] = 2 * ry * k[0, :], 2 * ry * k[-1, :]
     return cx, cy
 
 
