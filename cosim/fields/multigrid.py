@@ -85,6 +85,35 @@ def _face_compiled(c, i, j):  # pragma: no cover - compiled
     return lambda c, i, j: c
 
 
+def _inner_diag(diag, cx, cy, i, j):  # pragma: no cover - compiled (see the overload below)
+    """The diagonal of free cell (i, j), which has four in-grid neighbours: ``diag[i, j]``, or computed
+    from the conductances when they are the uniform level's scalars."""
+    return diag[i, j] if not np.isscalar(cx) else cx + cx + cy + cy
+
+
+def _inner_inv_diag(inv_diag, cx, cy, i, j):  # pragma: no cover - compiled (see the overload below)
+    """The inverse of :func:`_inner_diag` (``inv_diag[i, j]``, or from the scalars)."""
+    return inv_diag[i, j] if not np.isscalar(cx) else 1.0 / (cx + cx + cy + cy)
+
+
+@overload(_inner_diag, inline="always")
+def _inner_diag_compiled(diag, cx, cy, i, j):  # pragma: no cover - compiled
+    """With scalar conductances (the uniform finest level, whose ground is 0) every inner cell's diagonal
+    is cx + cx + cy + cy, the sum :func:`_level_arrays` forms, in its order: the same number bit for bit,
+    computed instead of read (one grid array less to stream per sweep, residual and CG product: the
+    2048^2 sweep 10.3 -> 7.1 ms, the residual 10.5 -> 7.6 ms, alternating processes)."""
+    if isinstance(cx, nbtypes.Array):
+        return lambda diag, cx, cy, i, j: diag[i, j]
+    return lambda diag, cx, cy, i, j: cx + cx + cy + cy
+
+
+@overload(_inner_inv_diag, inline="always")
+def _inner_inv_diag_compiled(inv_diag, cx, cy, i, j):  # pragma: no cover - compiled
+    if isinstance(cx, nbtypes.Array):
+        return lambda inv_diag, cx, cy, i, j: inv_diag[i, j]
+    return lambda inv_diag, cx, cy, i, j: 1.0 / (cx + cx + cy + cy)  # loop-invariant: hoisted by the compiler
+
+
 @numba.njit(inline="always", cache=True)
 def _plus_neighbours(s, e, cx, cy, i, j):  # pragma: no cover - compiled
     """``s`` plus the face-weighted neighbours of cell (i, j) (face conductances cx, cy: arrays, or
@@ -121,23 +150,24 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
     for k in range(ptr[i], ptr[i + 1]):
         a, b = runs[k, 0], runs[k, 1]
         start = a + ((a + i + color) & 1)
-        if zero:  # the sweep starts from e = 0: this colour's neighbours are all zero
-            for j in range(start, b, 2):
-                e[i, j] = _face(f, i, j) * inv_diag[i, j]
-            continue
+        # zero: the sweep starts from e = 0, so this colour's neighbours are all zero
         if not inner_row:
             for j in range(start, b, 2):
-                e[i, j] = _plus_neighbours(_face(f, i, j), e, cx, cy, i, j) * inv_diag[i, j]
+                s = _face(f, i, j) if zero else _plus_neighbours(_face(f, i, j), e, cx, cy, i, j)
+                e[i, j] = s * inv_diag[i, j]
             continue
         j0 = start
         if j0 == 0:
-            e[i, 0] = _plus_neighbours(_face(f, i, 0), e, cx, cy, i, 0) * inv_diag[i, 0]
+            s = _face(f, i, 0) if zero else _plus_neighbours(_face(f, i, 0), e, cx, cy, i, 0)
+            e[i, 0] = s * inv_diag[i, 0]
             j0 = 2
         for j in range(j0, min(b, nx - 1), 2):
-            e[i, j] = _inner(_face(f, i, j), e, cx, cy, i, j) * inv_diag[i, j]
+            s = _face(f, i, j) if zero else _inner(_face(f, i, j), e, cx, cy, i, j)
+            e[i, j] = s * _inner_inv_diag(inv_diag, cx, cy, i, j)
         last = nx - 1
         if b == nx and last >= j0 and (last - start) % 2 == 0:
-            e[i, last] = _plus_neighbours(_face(f, i, last), e, cx, cy, i, last) * inv_diag[i, last]
+            s = _face(f, i, last) if zero else _plus_neighbours(_face(f, i, last), e, cx, cy, i, last)
+            e[i, last] = s * inv_diag[i, last]
 
 
 def _sweep_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma: no cover - compiled
@@ -181,7 +211,7 @@ def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover -
                     acc += e[i, 0] * r[i, 0]
                     j0 = 1
                 for j in range(j0, min(b, nx - 1)):
-                    r[i, j] = _inner(_face(f, i, j) - diag[i, j] * e[i, j], e, cx, cy, i, j)
+                    r[i, j] = _inner(_face(f, i, j) - _inner_diag(diag, cx, cy, i, j) * e[i, j], e, cx, cy, i, j)
                     acc += e[i, j] * r[i, j]
                 last = nx - 1
                 if b == nx and last >= j0:

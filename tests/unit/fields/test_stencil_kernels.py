@@ -27,14 +27,15 @@ def _case(seed: int, ny: int, nx: int, uniform: bool):
     rng = np.random.default_rng(seed)
     fixed = rng.random((ny, nx)) < 0.25
     fixed[0, 0] = fixed[-1, -1] = False  # free cells in the corners: edge rows and columns at both ends
-    cx = np.full((ny, nx + 1), 1.0) if uniform else rng.uniform(0.5, 2.0, (ny, nx + 1))
-    cy = np.full((ny + 1, nx), 1.0) if uniform else rng.uniform(0.5, 2.0, (ny + 1, nx))
-    cx[:, [0, -1]], cy[[0, -1], :] = 2.0, 2.0  # Dirichlet edge faces
+    kx, ky = rng.uniform(0.5, 2.0, 2)  # a uniform level's interior faces (non-square cells: kx != ky)
+    cx = np.full((ny, nx + 1), kx) if uniform else rng.uniform(0.5, 2.0, (ny, nx + 1))
+    cy = np.full((ny + 1, nx), ky) if uniform else rng.uniform(0.5, 2.0, (ny + 1, nx))
+    cx[:, [0, -1]], cy[[0, -1], :] = 2 * kx, 2 * ky  # Dirichlet edge faces
     lv = mgmod._level(cx, cy, fixed, np.zeros((ny, nx)))
     free = lv.free != 0
     e = np.where(free, rng.normal(size=(ny, nx)), 0.0)
     f = np.where(free, rng.normal(size=(ny, nx)), 0.0)
-    faces = (1.0, 1.0) if uniform else (lv.cx, lv.cy)
+    faces = (float(kx), float(ky)) if uniform else (lv.cx, lv.cy)
     return lv, free, e, f, faces
 
 
@@ -63,3 +64,24 @@ def test_residual_and_sweep_match_numpy(seed, ny, nx, uniform, first, parallel):
         for c in (first, 1 - first):  # red-black: each colour from the other's current values
             ref = np.where(colour[c], (f + _neighbours(ref, cx, cy)) * lv.inv_diag, ref)
         assert np.abs(swept - ref).max() <= 1e-13 * scale
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 23), st.integers(2, 23), st.integers(0, 1), st.integers(0, 1))
+def test_uniform_level_kernels_equal_the_face_array_kernels_bit_for_bit(seed, ny, nx, first, parallel):
+    """With scalar conductances the kernels compute an inner cell's diagonal (and its inverse) instead of
+    reading it: the same numbers as with the level's face and diagonal arrays, to the last bit."""
+    lv, free, e, f, (kx, ky) = _case(seed, ny, nx, True)
+    parts = mgmod._partition(lv.ptr, lv.runs, 2 if parallel else 1)
+    out = []
+    for cx, cy in ((kx, ky), (lv.cx, lv.cy)):
+        r = np.zeros_like(e)
+        dot = mgmod._RESIDUAL[parallel](e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
+        swept = [e.copy(), np.zeros_like(e)]
+        for zero, x in zip((False, True), swept):
+            mgmod._SWEEP[parallel](x, f, cx, cy, lv.inv_diag, first, zero, lv.ptr, lv.runs, parts)
+        out.append((r, dot, *swept))
+    (r, dot, swept, zero_swept), (r2, dot2, swept2, zero_swept2) = out
+    assert np.array_equal(r, r2) and np.array_equal(swept, swept2) and np.array_equal(zero_swept, zero_swept2)
+    # a threaded sum may group its chunks' partial sums either way (the thread pool decides)
+    assert dot == dot2 if not parallel else dot == pytest.approx(dot2, rel=1e-14, abs=1e-300)
