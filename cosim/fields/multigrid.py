@@ -161,9 +161,17 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
             s = _face(f, i, 0) if zero else _plus_neighbours(_face(f, i, 0), e, cx, cy, i, 0)
             e[i, 0] = s * inv_diag[i, 0]
             j0 = 2
-        for j in range(j0, min(b, nx - 1), 2):
-            s = _face(f, i, j) if zero else _inner(_face(f, i, j), e, cx, cy, i, j)
-            e[i, j] = s * _inner_inv_diag(inv_diag, cx, cy, i, j)
+        # j = j0, j0 + 2, ... < min(b, nx - 1) by a unit-step loop: numba compiles range(j0, stop, 2) to slower
+        # code (a plain 512^2 sweep 0.50 -> 0.30 ms); one loop per case, so that neither branches per cell
+        count = (min(b, nx - 1) - j0 + 1) // 2
+        if zero:
+            for k2 in range(count):
+                j = j0 + 2 * k2
+                e[i, j] = _face(f, i, j) * _inner_inv_diag(inv_diag, cx, cy, i, j)
+        else:
+            for k2 in range(count):
+                j = j0 + 2 * k2
+                e[i, j] = _inner(_face(f, i, j), e, cx, cy, i, j) * _inner_inv_diag(inv_diag, cx, cy, i, j)
         last = nx - 1
         if b == nx and last >= j0 and (last - start) % 2 == 0:
             s = _face(f, i, last) if zero else _plus_neighbours(_face(f, i, last), e, cx, cy, i, last)
@@ -352,7 +360,7 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
             links[i, j] = fl
 
 
-def _compiled(fn, helpers: bool = False):
+def _compiled(fn, helpers: bool = False, reassoc: bool = False):
     """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
     machine small parallel regions cost more in waiting than they save.  The parallel one is
     compiled from a renamed copy: numba's on-disk cache is keyed by the function's name, and two
@@ -364,12 +372,14 @@ def _compiled(fn, helpers: bool = False):
     0.1-10 ms per call in thread-pool overhead on small grids."""
     twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_parallel", fn.__defaults__, fn.__closure__)
     twin.__qualname__ = fn.__qualname__ + "_parallel"
-    serial = numba.njit(cache=True, _nrt=False) if helpers else numba.njit(cache=True)
-    return serial(fn), numba.njit(parallel=True, cache=True)(twin)
+    fm = {"fastmath": {"reassoc"}} if reassoc else {}
+    serial = numba.njit(cache=True, _nrt=False, **fm) if helpers else numba.njit(cache=True, **fm)
+    return serial(fn), numba.njit(parallel=True, cache=True, **fm)(twin)
 
 
-_SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True)
-_RESTRICT, _PROLONG, _STEP, _DOT, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _step_py, _dot_py, _xpby_py))
+_SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True, reassoc=True)
+_RESTRICT, _PROLONG, _STEP, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _step_py, _xpby_py))
+_DOT = _compiled(_dot_py, reassoc=True)
 PARALLEL_CELLS = 1 << 14  # levels with at least this many free cells use the threaded kernels (980^2 maze bands: 1 << 13 .. 1 << 16 within 5 %, 1 << 17 up to 16 % slower; a threaded call costs ~20-30 us)
 
 
