@@ -130,13 +130,21 @@ def _plus_neighbours(s, e, cx, cy, i, j):  # pragma: no cover - compiled
     return s
 
 
+# Column indices of the inner loops are unsigned: numba adds a negative-index wrap-around to every
+# access with a signed index that the compiler cannot prove non-negative, which kept the residual's
+# loop from vectorizing (a plain 512^2 residual loop 2.1 -> 0.9 ns a cell with unsigned indices).
+# Mixed signed/unsigned integer arithmetic is float64 in numba, so unsigned code adds these.
+_ONE, _TWO = np.uint64(1), np.uint64(2)
+
+
 @numba.njit(inline="always", cache=True)
 def _inner(s, e, cx, cy, i, j):  # pragma: no cover - compiled
     """:func:`_plus_neighbours` of a cell with all four neighbours in the grid (0 < i < ny - 1,
     0 < j < nx - 1): no bounds tests, the same order of additions (the same numbers, bit for bit).
-    Without the tests the sweep's inner loop is 30 % faster (compute-bound on one thread)."""
-    s += _face(cx, i, j) * e[i, j - 1]
-    s += _face(cx, i, j + 1) * e[i, j + 1]
+    Without the tests the sweep's inner loop is 30 % faster (compute-bound on one thread).  ``j`` is
+    unsigned (see :data:`_ONE`)."""
+    s += _face(cx, i, j) * e[i, j - _ONE]
+    s += _face(cx, i, j + _ONE) * e[i, j + _ONE]
     s += _face(cy, i, j) * e[i - 1, j]
     s += _face(cy, i + 1, j) * e[i + 1, j]
     return s
@@ -163,14 +171,15 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
             j0 = 2
         # j = j0, j0 + 2, ... < min(b, nx - 1) by a unit-step loop: numba compiles range(j0, stop, 2) to slower
         # code (a plain 512^2 sweep 0.50 -> 0.30 ms); one loop per case, so that neither branches per cell
-        count = (min(b, nx - 1) - j0 + 1) // 2
+        count = max((min(b, nx - 1) - j0 + 1) // 2, 0)
+        ju = np.uint64(j0)
         if zero:
-            for k2 in range(count):
-                j = j0 + 2 * k2
+            for k2 in range(np.uint64(count)):
+                j = ju + _TWO * k2
                 e[i, j] = _face(f, i, j) * _inner_inv_diag(inv_diag, cx, cy, i, j)
         else:
-            for k2 in range(count):
-                j = j0 + 2 * k2
+            for k2 in range(np.uint64(count)):
+                j = ju + _TWO * k2
                 e[i, j] = _inner(_face(f, i, j), e, cx, cy, i, j) * _inner_inv_diag(inv_diag, cx, cy, i, j)
         last = nx - 1
         if b == nx and last >= j0 and (last - start) % 2 == 0:
@@ -218,7 +227,7 @@ def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover -
                     r[i, 0] = _plus_neighbours(_face(f, i, 0) - diag[i, 0] * e[i, 0], e, cx, cy, i, 0)
                     acc += e[i, 0] * r[i, 0]
                     j0 = 1
-                for j in range(j0, min(b, nx - 1)):
+                for j in range(np.uint64(j0), np.uint64(min(b, nx - 1))):
                     r[i, j] = _inner(_face(f, i, j) - _inner_diag(diag, cx, cy, i, j) * e[i, j], e, cx, cy, i, j)
                     acc += e[i, j] * r[i, j]
                 last = nx - 1
@@ -234,7 +243,7 @@ def _step_py(u, r, p, q, alpha, ptr, runs, parts):  # pragma: no cover - compile
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             for k in range(ptr[i], ptr[i + 1]):
-                for j in range(runs[k, 0], runs[k, 1]):
+                for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
                     u[i, j] += alpha * p[i, j]
                     r[i, j] += alpha * q[i, j]
                     acc += r[i, j] * r[i, j]
@@ -247,7 +256,7 @@ def _dot_py(a, b, ptr, runs, parts):  # pragma: no cover - compiled
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             for k in range(ptr[i], ptr[i + 1]):
-                for j in range(runs[k, 0], runs[k, 1]):
+                for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
                     acc += a[i, j] * b[i, j]
     return acc
 
@@ -257,7 +266,7 @@ def _xpby_py(p, z, beta, ptr, runs, parts):  # pragma: no cover - compiled
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             for k in range(ptr[i], ptr[i + 1]):
-                for j in range(runs[k, 0], runs[k, 1]):
+                for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
                     p[i, j] = z[i, j] + beta * p[i, j]
 
 
@@ -298,11 +307,12 @@ def _gather_inner(r, inv_w, links, ic, jc):  # pragma: no cover - compiled
     a term the links exclude gets weight 0 (and r is 0 on fixed cells), so the sum is the same, bit for
     bit, with the same terms in the same order (the restriction 1.3x faster at 512^2 and 2048^2)."""
     s = 0.0
+    j_left = _TWO * jc - _ONE  # jc >= 1 and unsigned
     for a in range(4):
         i = 2 * ic - 1 + a
         yown = a == 1 or a == 2
         for b in range(4):
-            j = 2 * jc - 1 + b
+            j = j_left + np.uint64(b)
             fl = links[i, j]
             if b == 1 or b == 2:
                 w = 0.5625 if yown else 0.1875 * ((fl >> 1) & 1)
@@ -332,7 +342,7 @@ def _restrict_py(r, rc, inv_w, links, ptrc, runsc, partsc):  # pragma: no cover 
                 j0, j1 = max(a, 1), min(b, last + 1)
                 for jc in range(a, min(j0, b)):
                     rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
-                for jc in range(j0, j1):
+                for jc in range(np.uint64(j0), np.uint64(max(j1, j0))):
                     rc[ic, jc] = _gather_inner(r, inv_w, links, ic, jc)
                 for jc in range(max(j1, j0, a), b):
                     rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
@@ -349,9 +359,9 @@ def _prolong_add_py(ec, e, inv_w, links, ptr, runs, parts):  # pragma: no cover 
             ic = i // 2
             ic2 = ic - 1 if i % 2 == 0 else ic + 1
             for k in range(ptr[i], ptr[i + 1]):
-                for j in range(runs[k, 0], runs[k, 1]):
-                    jc = j // 2
-                    jc2 = jc - 1 if j % 2 == 0 else jc + 1
+                for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
+                    jc = j // _TWO
+                    jc2 = jc - _ONE if j % _TWO == 0 else jc + _ONE  # wraps at j = 0: then unlinked, not read
                     fl = links[i, j]
                     s = 0.5625 * ec[ic, jc]
                     if fl & 1:
@@ -419,8 +429,8 @@ def _compiled(fn, helpers: bool = False, reassoc: bool = False):
 
 
 _SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True, reassoc=True)
-_RESTRICT, _PROLONG, _STEP, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _step_py, _xpby_py))
-_DOT = _compiled(_dot_py, reassoc=True)
+_RESTRICT, _PROLONG, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _xpby_py))
+_STEP, _DOT = (_compiled(f, reassoc=True) for f in (_step_py, _dot_py))
 PARALLEL_CELLS = 1 << 14  # levels with at least this many free cells use the threaded kernels (980^2 maze bands: 1 << 13 .. 1 << 16 within 5 %, 1 << 17 up to 16 % slower; a threaded call costs ~20-30 us)
 
 
