@@ -637,24 +637,27 @@ def _split_blocks(cx, cy, free, active):  # pragma: no cover - compiled
     for ic in range((ny + 1) // 2):
         for jc in range((nx + 1) // 2):
             i0, j0 = 2 * ic, 2 * jc
-            f = np.zeros(4, np.bool_)
-            dirichlet = False
-            for a in range(2):
-                for b in range(2):
-                    if i0 + a < ny and j0 + b < nx:
-                        f[2 * a + b] = free[i0 + a, j0 + b] != 0
-                        dirichlet |= free[i0 + a, j0 + b] == 0 and active[i0 + a, j0 + b]
-            n = f.sum()
-            if n < 2 or dirichlet:
+            right, up = j0 + 1 < nx, i0 + 1 < ny
+            # the block's cells 0 (i0, j0), 1 (i0, j0 + 1), 2 (i0 + 1, j0), 3 (i0 + 1, j0 + 1); missing ones are not free
+            f0 = free[i0, j0] != 0
+            f1 = right and free[i0, j0 + 1] != 0
+            f2 = up and free[i0 + 1, j0] != 0
+            f3 = right and up and free[i0 + 1, j0 + 1] != 0
+            n = int(f0) + int(f1) + int(f2) + int(f3)
+            if n < 2:
+                continue
+            dirichlet = (not f0 and active[i0, j0]) or (right and not f1 and active[i0, j0 + 1]) or \
+                (up and not f2 and active[i0 + 1, j0]) or (right and up and not f3 and active[i0 + 1, j0 + 1])
+            if dirichlet:
                 continue
             # links: 0-1 and 2-3 (x faces), 0-2 and 1-3 (y faces)
-            l01 = f[0] and f[1] and cx[i0, j0 + 1] > 0
-            l23 = f[2] and f[3] and cx[i0 + 1, j0 + 1] > 0
-            l02 = f[0] and f[2] and cy[i0 + 1, j0] > 0
-            l13 = f[1] and f[3] and cy[i0 + 1, j0 + 1] > 0
+            l01 = f0 and f1 and cx[i0, j0 + 1] > 0
+            l23 = f2 and f3 and cx[i0 + 1, j0 + 1] > 0
+            l02 = f0 and f2 and cy[i0 + 1, j0] > 0
+            l13 = f1 and f3 and cy[i0 + 1, j0 + 1] > 0
             links = int(l01) + int(l23) + int(l02) + int(l13)
-            if links < n - 1 or (n == 4 and links == 2 and ((l01 and l23) or (l02 and l13))):
-                bad += 1  # fewer links than a spanning tree needs, or two separate pairs
+            if links < n - 1:
+                bad += 1  # fewer links than a spanning tree needs (in a 2x2 block, enough links always connect)
     return bad
 
 
