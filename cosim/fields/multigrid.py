@@ -431,7 +431,7 @@ def _compiled(fn, helpers: bool = False, reassoc: bool = False):
 _SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True, reassoc=True)
 _RESTRICT, _PROLONG, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _xpby_py))
 _STEP, _DOT = (_compiled(f, reassoc=True) for f in (_step_py, _dot_py))
-PARALLEL_CELLS = 1 << 14  # levels with at least this many free cells use the threaded kernels (980^2 maze bands: 1 << 13 .. 1 << 16 within 5 %, 1 << 17 up to 16 % slower; a threaded call costs ~20-30 us)
+PARALLEL_CELLS = 1 << 16  # levels with at least this many free cells use the threaded kernels (in-process A/B of whole solves after the kernels vectorized: 980^2 maze 0.71 s at 1 << 14, 0.69 at 1 << 16, 0.65 at 1 << 18; cluttered 2048^2 2.57, 2.56, 2.73 s; a threaded call costs 10-40 us)
 
 
 
