@@ -1,7 +1,7 @@
 """Compiling the numba solver kernels once, outside the reported solve time.
 
 The kernels are compiled with ``cache=True``: the first process in a fresh install
-compiles them (about 15 s) and writes them next to the modules (``__pycache__``);
+compiles them (about 60 s on this 2-core machine) and writes them next to the modules (``__pycache__``);
 later processes load them.  :func:`ensure_compiled` runs every kernel on tiny problems
 before the first timed solve, so the compile never counts as solve time, and logs
 "compiling solver kernels (first run only)" when the on-disk cache is missing.
@@ -26,7 +26,7 @@ def _dispatchers() -> list:
 
     out = [block._spline_gradient, rescaled._steps, rescaled._components, multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks,
            multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs]
-    for pair in (multigrid._SWEEP, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
+    for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
                  multigrid._DOT, multigrid._XPBY):
         out += list(pair)
     return out

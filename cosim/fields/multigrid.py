@@ -207,6 +207,36 @@ def _sweep_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma:
             _row(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
 
 
+def _sweep2_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma: no cover - compiled
+    """Two red-black sweeps (the first from e = 0 if ``zero``), each colour ``first`` then the other, in
+    one pass over memory: the second sweep trails the first by two rows, so each row is read from
+    memory once for both (the finest level of a large map is memory-bound).  Every cell sees the
+    values it sees in two :func:`_sweep_py` calls, so the result is the same, bit for bit.  Per chunk of
+    rows a <= i < b: the first sweep as in :func:`_sweep_py`; the second sweep's first colour at row
+    i - 2 >= a + 2 (the first sweep is complete on rows i - 3 .. i - 1) and its second colour at row
+    i - 3 >= a + 3.  Then, once all chunks are there: the first sweep's second colour on the chunks'
+    edge rows; the second sweep's first colour on the rows it skipped; its second colour on the rest."""
+    second = 1 - first
+    for k in numba.prange(parts.size - 1):
+        a, b = parts[k], parts[k + 1]
+        for i in range(a, b):
+            for lag in range(4):  # one call site: every inlined copy of _row costs compile time
+                row = i - lag
+                if row >= a + lag:  # rows i, i - 1 > a, i - 2 >= a + 2, i - 3 >= a + 3
+                    _row(e, f, cx, cy, inv_diag, row, second if lag % 2 else first, zero and lag == 0, ptr, runs)
+    for k in numba.prange(parts.size - 1):
+        a, b = parts[k], parts[k + 1]
+        for edge in range(2):
+            if (edge == 0 and b > a) or (edge == 1 and b - 1 > a):
+                _row(e, f, cx, cy, inv_diag, a if edge == 0 else b - 1, second, False, ptr, runs)
+    for phase in range(2):  # the second sweep on the rows the first phase skipped: colour first, then second
+        for k in numba.prange(parts.size - 1):
+            a, b = parts[k], parts[k + 1]
+            for i in range(a, b):
+                if not a + 2 + phase <= i <= b - 3 - phase:
+                    _row(e, f, cx, cy, inv_diag, i, second if phase else first, False, ptr, runs)
+
+
 def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover - compiled
     """r = f - A e on free cells (r is left untouched, i.e. 0, on fixed cells, where f is 0 too); returns
     sum e r (with f = 0: -e A e, the CG step's denominator, in the same pass).  ``f`` may be the scalar 0."""
@@ -428,7 +458,8 @@ def _compiled(fn, helpers: bool = False, reassoc: bool = False):
     return serial(fn), numba.njit(parallel=True, cache=True, **fm)(twin)
 
 
-_SWEEP, _RESIDUAL = _compiled(_sweep_py, helpers=True), _compiled(_residual_py, helpers=True, reassoc=True)
+_SWEEP, _SWEEP2 = _compiled(_sweep_py, helpers=True), _compiled(_sweep2_py, helpers=True)
+_RESIDUAL = _compiled(_residual_py, helpers=True, reassoc=True)
 _RESTRICT, _PROLONG, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _xpby_py))
 _STEP, _DOT = (_compiled(f, reassoc=True) for f in (_step_py, _dot_py))
 PARALLEL_CELLS = 1 << 16  # levels with at least this many free cells use the threaded kernels (in-process A/B of whole solves after the kernels vectorized: 980^2 maze 0.71 s at 1 << 14, 0.69 at 1 << 16, 0.65 at 1 << 18; cluttered 2048^2 2.57, 2.56, 2.73 s; a threaded call costs 10-40 us)
@@ -476,10 +507,10 @@ class _Level:
 
     @property
     def kernels(self):
-        """(sweep, residual, restrict, prolong, cx-argument, cy-argument)."""
+        """(sweep, residual, restrict, prolong, cx-argument, cy-argument, two fused sweeps)."""
         k = int(self.parallel)
         cx, cy = self.uniform if self.uniform is not None else (self.cx, self.cy)
-        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k], cx, cy
+        return _SWEEP[k], _RESIDUAL[k], _RESTRICT[k], _PROLONG[k], cx, cy, _SWEEP2[k]
 
 
 @numba.njit(cache=True)
@@ -668,7 +699,9 @@ SLOW_COARSE = 16_384  # a factorized coarse level larger than this is logged as 
 
 
 class MultigridPreconditioner:
-    """Symmetric V-cycle for the correction equation of a :class:`GridProblem`."""
+    """Symmetric V-cycle for the correction equation of a :class:`GridProblem`: ``smoothing`` red-black
+    sweeps before and after the coarse correction, two at a time in one pass (:func:`_sweep2_py`; an
+    odd count's last one by :func:`_sweep_py`, compiled on first use)."""
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
@@ -725,19 +758,24 @@ class MultigridPreconditioner:
             e.ravel()[self._coarse_cells] = self._coarse_lu.solve(rhs) if self._coarse_lu is not None \
                 else self._coarse_pinv @ rhs
             return e
-        sweep, residual, _, prolong, cx, cy = lv.kernels
+        sweep, residual, _, prolong, cx, cy, sweep2 = lv.kernels
         parts = lv.parts
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
-        for n in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 0, n == 0, lv.ptr, lv.runs, parts)  # the first from e = 0: no fill
+
+        def smooth(first: int, zero: bool) -> None:  # ``smoothing`` sweeps, two at a time in one pass
+            for n in range(self.smoothing // 2):
+                sweep2(e, f, cx, cy, lv.inv_diag, first, zero and n == 0, lv.ptr, lv.runs, parts)
+            if self.smoothing % 2:
+                sweep(e, f, cx, cy, lv.inv_diag, first, zero and self.smoothing == 1, lv.ptr, lv.runs, parts)
+
+        smooth(0, True)  # the first sweep from e = 0: no fill
         r = self._r[k]
         residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
         nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs, nxt.parts)
         ec = self._cycle(k + 1, fc)
         prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs, parts)
-        for _ in range(self.smoothing):
-            sweep(e, f, cx, cy, lv.inv_diag, 1, False, lv.ptr, lv.runs, parts)
+        smooth(1, False)
         return e
 
     @property

@@ -85,3 +85,24 @@ def test_uniform_level_kernels_equal_the_face_array_kernels_bit_for_bit(seed, ny
     assert np.array_equal(r, r2) and np.array_equal(swept, swept2) and np.array_equal(zero_swept, zero_swept2)
     # a threaded sum may group its chunks' partial sums either way (the thread pool decides)
     assert dot == dot2 if not parallel else dot == pytest.approx(dot2, rel=1e-14, abs=1e-300)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 30), st.integers(2, 23), st.booleans(), st.integers(0, 1),
+       st.integers(0, 1), st.integers(1, 9))
+def test_two_fused_sweeps_equal_two_sweeps_bit_for_bit(seed, ny, nx, uniform, first, zero, chunks):
+    """The second sweep trailing the first in one pass (multigrid._sweep2_py) updates every cell from the
+    values two separate sweeps give it, for any split of the rows into chunks (of one row, or empty)."""
+    lv, free, e, f, (cx, cy) = _case(seed, ny, nx, uniform)
+    splits = [mgmod._partition(lv.ptr, lv.runs, chunks), np.unique(np.r_[0, np.sort(
+        np.random.default_rng(seed).integers(0, ny + 1, chunks)), ny]).astype(np.int64)]
+    start = np.zeros_like(e) if zero else e
+    expected = start.copy()
+    for n in range(2):
+        mgmod._SWEEP[0](expected, f, cx, cy, lv.inv_diag, first, bool(zero) and n == 0, lv.ptr, lv.runs,
+                        np.array([0, ny]))
+    for parallel in (0, 1):
+        for parts in splits:
+            got = start.copy()
+            mgmod._SWEEP2[parallel](got, f, cx, cy, lv.inv_diag, first, bool(zero), lv.ptr, lv.runs, parts)
+            assert np.array_equal(got, expected)
