@@ -462,7 +462,7 @@ _SWEEP, _SWEEP2 = _compiled(_sweep_py, helpers=True), _compiled(_sweep2_py, help
 _RESIDUAL = _compiled(_residual_py, helpers=True, reassoc=True)
 _RESTRICT, _PROLONG, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _xpby_py))
 _STEP, _DOT = (_compiled(f, reassoc=True) for f in (_step_py, _dot_py))
-PARALLEL_CELLS = 1 << 16  # levels with at least this many free cells use the threaded kernels (in-process A/B of whole solves after the kernels vectorized: 980^2 maze 0.71 s at 1 << 14, 0.69 at 1 << 16, 0.65 at 1 << 18; cluttered 2048^2 2.57, 2.56, 2.73 s; a threaded call costs 10-40 us)
+PARALLEL_CELLS = 3 << 16  # levels with at least this many free cells use the threaded kernels. A threaded call costs 10-40 us, and the vectorized kernels do 65 536 cells in less: in-process A/B of whole solves, the 980^2 maze (bands of 10 000 - 180 000 cells) 0.71 s at 1 << 14, 0.73 at 1 << 16, 0.67 at 3 << 16; cluttered 2048^2 (levels of 3.5 M, 900 000, 230 000 cells) unchanged down to 1 << 16, slower at 1 << 18, which leaves its 230 000-cell level serial
 
 
 
