@@ -83,8 +83,8 @@ def test_uniform_level_kernels_equal_the_face_array_kernels_bit_for_bit(seed, ny
         out.append((r, dot, *swept))
     (r, dot, swept, zero_swept), (r2, dot2, swept2, zero_swept2) = out
     assert np.array_equal(r, r2) and np.array_equal(swept, swept2) and np.array_equal(zero_swept, zero_swept2)
-    # a threaded sum may group its chunks' partial sums either way (the thread pool decides)
-    assert dot == dot2 if not parallel else dot == pytest.approx(dot2, rel=1e-14, abs=1e-300)
+    # the sum e.r may be reassociated (vectorized), and threads group their partial sums either way
+    assert abs(dot - dot2) <= 1e-14 * float(np.abs(e * r).sum())
 
 
 @settings(max_examples=40, deadline=None)
