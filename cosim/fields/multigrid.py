@@ -151,6 +151,13 @@ def _inner(s, e, cx, cy, i, j):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True)
+def _update(e, f, cx, cy, inv_diag, i, j, zero):  # pragma: no cover - compiled
+    """Gauss-Seidel update of cell (i, j) with bounds tests (``zero``: its neighbours are all 0)."""
+    s = _face(f, i, j) if zero else _plus_neighbours(_face(f, i, j), e, cx, cy, i, j)
+    e[i, j] = s * inv_diag[i, j]
+
+
+@numba.njit(inline="always", cache=True)
 def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover - compiled
     """Gauss-Seidel update of one colour of the free cells of row i (fixed cells stay 0)."""
     ny, nx = e.shape
@@ -161,13 +168,11 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
         # zero: the sweep starts from e = 0, so this colour's neighbours are all zero
         if not inner_row:
             for j in range(start, b, 2):
-                s = _face(f, i, j) if zero else _plus_neighbours(_face(f, i, j), e, cx, cy, i, j)
-                e[i, j] = s * inv_diag[i, j]
+                _update(e, f, cx, cy, inv_diag, i, j, zero)
             continue
         j0 = start
         if j0 == 0:
-            s = _face(f, i, 0) if zero else _plus_neighbours(_face(f, i, 0), e, cx, cy, i, 0)
-            e[i, 0] = s * inv_diag[i, 0]
+            _update(e, f, cx, cy, inv_diag, i, 0, zero)
             j0 = 2
         # j = j0, j0 + 2, ... < min(b, nx - 1) by a unit-step loop: numba compiles range(j0, stop, 2) to slower
         # code (a plain 512^2 sweep 0.50 -> 0.30 ms); one loop per case, so that neither branches per cell
@@ -183,8 +188,7 @@ def _row(e, f, cx, cy, inv_diag, i, color, zero, ptr, runs):  # pragma: no cover
                 e[i, j] = _inner(_face(f, i, j), e, cx, cy, i, j) * _inner_inv_diag(inv_diag, cx, cy, i, j)
         last = nx - 1
         if b == nx and last >= j0 and (last - start) % 2 == 0:
-            s = _face(f, i, last) if zero else _plus_neighbours(_face(f, i, last), e, cx, cy, i, last)
-            e[i, last] = s * inv_diag[i, last]
+            _update(e, f, cx, cy, inv_diag, i, last, zero)
 
 
 def _sweep_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma: no cover - compiled
@@ -237,6 +241,13 @@ def _sweep2_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma
                     _row(e, f, cx, cy, inv_diag, i, second if phase else first, False, ptr, runs)
 
 
+@numba.njit(inline="always", cache=True)
+def _edge_residual(e, f, cx, cy, diag, r, i, j):  # pragma: no cover - compiled
+    """r = f - A e at cell (i, j) with bounds tests; returns e r there."""
+    r[i, j] = _plus_neighbours(_face(f, i, j) - diag[i, j] * e[i, j], e, cx, cy, i, j)
+    return e[i, j] * r[i, j]
+
+
 def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover - compiled
     """r = f - A e on free cells (r is left untouched, i.e. 0, on fixed cells, where f is 0 too); returns
     sum e r (with f = 0: -e A e, the CG step's denominator, in the same pass).  ``f`` may be the scalar 0."""
@@ -249,21 +260,18 @@ def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover -
                 a, b = runs[k, 0], runs[k, 1]
                 if not inner_row:
                     for j in range(a, b):
-                        r[i, j] = _plus_neighbours(_face(f, i, j) - diag[i, j] * e[i, j], e, cx, cy, i, j)
-                        acc += e[i, j] * r[i, j]
+                        acc += _edge_residual(e, f, cx, cy, diag, r, i, j)
                     continue
                 j0 = a
                 if j0 == 0:
-                    r[i, 0] = _plus_neighbours(_face(f, i, 0) - diag[i, 0] * e[i, 0], e, cx, cy, i, 0)
-                    acc += e[i, 0] * r[i, 0]
+                    acc += _edge_residual(e, f, cx, cy, diag, r, i, 0)
                     j0 = 1
                 for j in range(np.uint64(j0), np.uint64(min(b, nx - 1))):
                     r[i, j] = _inner(_face(f, i, j) - _inner_diag(diag, cx, cy, i, j) * e[i, j], e, cx, cy, i, j)
                     acc += e[i, j] * r[i, j]
                 last = nx - 1
                 if b == nx and last >= j0:
-                    r[i, last] = _plus_neighbours(_face(f, i, last) - diag[i, last] * e[i, last], e, cx, cy, i, last)
-                    acc += e[i, last] * r[i, last]
+                    acc += _edge_residual(e, f, cx, cy, diag, r, i, last)
     return acc
 
 
@@ -369,12 +377,13 @@ def _restrict_py(r, rc, inv_w, links, ptrc, runsc, partsc):  # pragma: no cover 
                     for jc in range(a, b):
                         rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
                     continue
-                j0, j1 = max(a, 1), min(b, last + 1)
-                for jc in range(a, min(j0, b)):
+                j0 = min(max(a, 1), b)  # a <= j0 <= j1 <= b: [j0, j1) without bounds tests
+                j1 = max(min(b, last + 1), j0)
+                for jc in range(a, j0):
                     rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
-                for jc in range(np.uint64(j0), np.uint64(max(j1, j0))):
+                for jc in range(np.uint64(j0), np.uint64(j1)):
                     rc[ic, jc] = _gather_inner(r, inv_w, links, ic, jc)
-                for jc in range(max(j1, j0, a), b):
+                for jc in range(j1, b):
                     rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
 
 
