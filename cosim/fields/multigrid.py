@@ -362,14 +362,35 @@ def _gather_inner(r, inv_w, links, ic, jc):  # pragma: no cover - compiled
     return s
 
 
-def _restrict_py(r, rc, inv_w, links, ptrc, runsc, partsc):  # pragma: no cover - compiled
-    """Transpose of the prolongation on the free coarse cells (``ptrc``, ``runsc``): each gathers the
+@numba.njit(inline="always", cache=True)
+def _gather_regular(r, ic, jc):  # pragma: no cover - compiled
+    """:func:`_gather_inner` of a regular coarse cell (every free fine cell of its 4 x 4 has all three links
+    and inv_w 1, see :func:`_transfer_runs`): the weights without loading links or inv_w, the same terms in
+    the same order (w r inv_w with inv_w = 1 is w r), so the same sum bit for bit."""
+    s = 0.0
+    j_left = _TWO * jc - _ONE
+    for a in range(4):
+        i = 2 * ic - 1 + a
+        yown = a == 1 or a == 2
+        for b in range(4):
+            mid = b == 1 or b == 2
+            w = (0.5625 if mid else 0.1875) if yown else (0.1875 if mid else 0.0625)
+            s += w * r[i, j_left + np.uint64(b)]
+    return s
+
+
+def _restrict_py(r, rc, inv_w, links, ptrc, runsc, rptrc, rrunsc, partsc):  # pragma: no cover - compiled
+    """Transpose of the prolongation on the free coarse cells, given as the runs of irregular ones (``ptrc``,
+    ``runsc``) and of regular ones (``rptrc``, ``rrunsc``, see :func:`_transfer_runs`): each gathers the
     4 x 4 fine cells around it with bilinear weights 1/4, 3/4, 3/4, 1/4 per axis, renormalized by
     ``inv_w``, where the fine cell's ``links`` allow it (r is 0 on fixed fine cells)."""
     ny, nx = r.shape
     last = (nx - 3) // 2  # the last coarse column whose fine columns 2 jc - 1 .. 2 jc + 2 are in the grid
     for t in numba.prange(partsc.size - 1):
         for ic in range(partsc[t], partsc[t + 1]):
+            for k in range(rptrc[ic], rptrc[ic + 1]):
+                for jc in range(np.uint64(rrunsc[k, 0]), np.uint64(rrunsc[k, 1])):
+                    rc[ic, jc] = _gather_regular(r, ic, jc)
             inner_row = 2 * ic - 1 >= 0 and 2 * ic + 2 < ny
             for k in range(ptrc[ic], ptrc[ic + 1]):
                 a, b = runsc[k, 0], runsc[k, 1]
@@ -387,16 +408,38 @@ def _restrict_py(r, rc, inv_w, links, ptrc, runsc, partsc):  # pragma: no cover 
                     rc[ic, jc] = _gather(r, inv_w, links, ic, jc)
 
 
-def _prolong_add_py(ec, e, inv_w, links, ptr, runs, parts):  # pragma: no cover - compiled
+@numba.njit(inline="always", cache=True)
+def _interpolate_regular(ec, e, i, ic, ic2, j):  # pragma: no cover - compiled
+    """The prolongation at a regular fine cell (i, j) (unsigned j; see :func:`_prolong_add_py`)."""
+    jc = j // _TWO
+    jc2 = jc - _ONE if j % _TWO == 0 else jc + _ONE
+    e[i, j] += 0.5625 * ec[ic, jc] + 0.1875 * ec[ic, jc2] + 0.1875 * ec[ic2, jc] + 0.0625 * ec[ic2, jc2]
+
+
+def _prolong_add_py(ec, e, inv_w, links, ptr, runs, rptr, rruns, parts):  # pragma: no cover - compiled
     """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, from the
     coarse neighbours ``links`` allows (bit 1: x, 2: y, 4: diagonal), the weights renormalized over
     active coarse cells (``inv_w``), so that a no-flux obstacle does not pull the correction to zero
-    as a Dirichlet one must."""
+    as a Dirichlet one must.  The free cells come as runs of irregular ones (``ptr``, ``runs``) and of
+    regular ones (``rptr``, ``rruns``: all links, inv_w 1, see :func:`_transfer_runs`), which skip
+    loading links and inv_w (the same sum: s inv_w with inv_w = 1 is s)."""
     ny, nx = e.shape
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             ic = i // 2
             ic2 = ic - 1 if i % 2 == 0 else ic + 1
+            for k in range(rptr[i], rptr[i + 1]):
+                a, b = rruns[k, 0], rruns[k, 1]
+                if a % 2:
+                    _interpolate_regular(ec, e, i, ic, ic2, np.uint64(a))
+                    a += 1
+                for jc in range(np.uint64(a // 2), np.uint64(b // 2)):  # fine cells 2 jc, 2 jc + 1: unit-stride loads
+                    own, own_y = ec[ic, jc], ec[ic2, jc]
+                    j = _TWO * jc
+                    e[i, j] += 0.5625 * own + 0.1875 * ec[ic, jc - _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc - _ONE]
+                    e[i, j + _ONE] += 0.5625 * own + 0.1875 * ec[ic, jc + _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc + _ONE]
+                if b % 2 and b - 1 >= a:
+                    _interpolate_regular(ec, e, i, ic, ic2, np.uint64(b - 1))
             for k in range(ptr[i], ptr[i + 1]):
                 for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
                     jc = j // _TWO
@@ -450,6 +493,41 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
             links[i, j] = fl
 
 
+@numba.njit(cache=True)
+def _transfer_runs(free, links, inv_w, free_c):  # pragma: no cover - compiled
+    """The free cells of a level split for the transfers to and from the next coarser one (free cells
+    ``free_c``): runs (see :func:`_free_runs`) of irregular and of regular fine cells, then of irregular and
+    of regular coarse cells.  A fine cell is regular when it interpolates from all four coarse cells with
+    weights that need no renormalization (links 7, inv_w 1): away from the grid's edge and from no-flux
+    cells, 99.7 % of the 2048^2 cluttered map's cells and all of the maze's.  A coarse cell is regular when
+    its 4 x 4 fine cells are in the grid and each is fixed or regular."""
+    ny, nx = free.shape
+    nyc, nxc = free_c.shape
+    reg, irr = np.zeros((ny, nx), np.uint8), np.zeros((ny, nx), np.uint8)
+    reg_c = free_c.copy()
+    for i in range(ny):
+        for j in range(nx):
+            if free[i, j]:
+                if links[i, j] == 7 and inv_w[i, j] == 1.0:
+                    reg[i, j] = 1
+                else:
+                    irr[i, j] = 1
+                    # fine row i is in the 4 x 4 of coarse rows (i - 1) // 2 .. (i + 1) // 2 (likewise columns)
+                    for ic in range(max((i - 1) // 2, 0), min((i + 1) // 2, nyc - 1) + 1):
+                        for jc in range(max((j - 1) // 2, 0), min((j + 1) // 2, nxc - 1) + 1):
+                            reg_c[ic, jc] = 0
+    for ic in range(nyc):  # a 4 x 4 beyond the grid: fine rows 2 ic - 1 .. 2 ic + 2, columns likewise
+        for jc in range(nxc):
+            if ic == 0 or jc == 0 or 2 * ic + 2 >= ny or 2 * jc + 2 >= nx:
+                reg_c[ic, jc] = 0
+    irr_c = free_c & (reg_c ^ 1)
+    ptr, runs = _free_runs(irr)
+    rptr, rruns = _free_runs(reg)
+    ptrc, runsc = _free_runs(irr_c)
+    rptrc, rrunsc = _free_runs(reg_c)
+    return ptr, runs, rptr, rruns, ptrc, runsc, rptrc, rrunsc
+
+
 def _compiled(fn, helpers: bool = False, reassoc: bool = False):
     """(serial, parallel) compiled versions: threads only pay off on large levels, and on a busy
     machine small parallel regions cost more in waiting than they save.  The parallel one is
@@ -499,6 +577,8 @@ class _Level:
     runs: np.ndarray
     cells: int  # free cells: what a kernel pass costs
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
+    # irregular and regular runs of this level's free cells (prolongation) and of the next level's (restriction)
+    transfer: tuple[np.ndarray, ...] | None = None
 
     _parts: tuple[int, np.ndarray] | None = None
 
@@ -650,7 +730,9 @@ def _coarsen(lv: "_Level") -> "_Level":
     cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
     _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
-    return _level(cxc, cyc, fixed_c, ground_c, active_c)
+    coarse = _level(cxc, cyc, fixed_c, ground_c, active_c)
+    lv.transfer = _transfer_runs(lv.free, lv.links, lv.inv_w, coarse.free)
+    return coarse
 
 
 def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
@@ -781,9 +863,10 @@ class MultigridPreconditioner:
         smooth(0, True)  # the first sweep from e = 0: no fill
         r = self._r[k]
         residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
-        nxt.kernels[2](r, fc, lv.inv_w, lv.links, nxt.ptr, nxt.runs, nxt.parts)
+        transfer = lv.transfer
+        nxt.kernels[2](r, fc, lv.inv_w, lv.links, *transfer[4:], nxt.parts)
         ec = self._cycle(k + 1, fc)
-        prolong(ec, e, lv.inv_w, lv.links, lv.ptr, lv.runs, parts)
+        prolong(ec, e, lv.inv_w, lv.links, *transfer[:4], parts)
         smooth(1, False)
         return e
 

@@ -32,15 +32,67 @@ def test_restriction_is_the_transpose_of_the_prolongation(studies, method):
                 r = np.where(fine.free != 0, rng.normal(size=fine.free.shape), 0.0)
                 ec = np.where(coarse.free != 0, rng.normal(size=coarse.free.shape), 0.0)
                 pe = np.zeros(fine.free.shape)
-                mgmod._PROLONG[parallel](ec, pe, fine.inv_w, fine.links, fine.ptr, fine.runs,
+                mgmod._PROLONG[parallel](ec, pe, fine.inv_w, fine.links, *fine.transfer[:4],
                                          mgmod._partition(fine.ptr, fine.runs, 1 + 2 * parallel))
                 rc = np.full(coarse.free.shape, np.nan)  # stale values must not survive
-                mgmod._RESTRICT[parallel](r, rc, fine.inv_w, fine.links, coarse.ptr, coarse.runs,
+                mgmod._RESTRICT[parallel](r, rc, fine.inv_w, fine.links, *fine.transfer[4:],
                                           mgmod._partition(coarse.ptr, coarse.runs, 1 + 2 * parallel))
                 free_c = coarse.free != 0
                 assert np.isfinite(rc[free_c]).all()
                 lhs, rhs = float((pe * r).sum()), float((ec[free_c] * rc[free_c]).sum())
                 assert abs(lhs - rhs) <= 1e-12 * (np.abs(pe * r).sum() + 1.0)
+
+
+def _cells(runs: np.ndarray, shape: tuple[int, int], ptr: np.ndarray) -> np.ndarray:
+    out = np.zeros(shape, bool)
+    for i in range(shape[0]):
+        for a, b in runs[ptr[i]:ptr[i + 1]]:
+            out[i, a:b] = True
+    return out
+
+
+@pytest.mark.parametrize("method", ["dirichlet", "neumann"])
+def test_regular_transfer_paths_match_the_general_ones(studies, method):
+    """The transfers' regular cells (all links, inv_w 1: no links or weights loaded) give the numbers the
+    general code gives them, bit for bit; the regular and irregular runs split the free cells exactly, and a
+    regular cell is one the definition admits (checked here cell by cell, not by the code under test)."""
+    rng = np.random.default_rng(3)
+    for ws in workspaces(studies):
+        mg = mgmod.MultigridPreconditioner(build_problem(ws, SolverSpec(method=method)))
+        seen_regular = seen_irregular = 0
+        for fine, coarse in zip(mg.levels, mg.levels[1:]):
+            ptr, runs, rptr, rruns, ptrc, runsc, rptrc, rrunsc = fine.transfer
+            free, free_c = fine.free != 0, coarse.free != 0
+            reg, irr = _cells(rruns, free.shape, rptr), _cells(runs, free.shape, ptr)
+            assert not (reg & irr).any() and np.array_equal(reg | irr, free)
+            assert np.array_equal(reg, free & (fine.links == 7) & (fine.inv_w == 1.0))
+            reg_c, irr_c = _cells(rrunsc, free_c.shape, rptrc), _cells(runsc, free_c.shape, ptrc)
+            assert not (reg_c & irr_c).any() and np.array_equal(reg_c | irr_c, free_c)
+            ny, nx = free.shape
+            for ic, jc in zip(*np.nonzero(free_c)):
+                rows, cols = slice(2 * ic - 1, 2 * ic + 3), slice(2 * jc - 1, 2 * jc + 3)
+                inside = 2 * ic - 1 >= 0 and 2 * jc - 1 >= 0 and 2 * ic + 2 < ny and 2 * jc + 2 < nx
+                expected = inside and not (free[rows, cols] & ~reg[rows, cols]).any()
+                assert reg_c[ic, jc] == expected
+            seen_regular += int(reg.sum())
+            seen_irregular += int(irr.sum())
+            none_f = (np.zeros(fine.ptr.size, np.int64), np.zeros((0, 2), np.int64))
+            none_c = (np.zeros(coarse.ptr.size, np.int64), np.zeros((0, 2), np.int64))
+            for parallel in (0, 1):
+                parts_f = mgmod._partition(fine.ptr, fine.runs, 1 + parallel)
+                parts_c = mgmod._partition(coarse.ptr, coarse.runs, 1 + parallel)
+                ec = np.where(free_c, rng.normal(size=free_c.shape), 0.0)
+                e0 = np.where(free, rng.normal(size=free.shape), 0.0)
+                split, general = e0.copy(), e0.copy()
+                mgmod._PROLONG[parallel](ec, split, fine.inv_w, fine.links, *fine.transfer[:4], parts_f)
+                mgmod._PROLONG[parallel](ec, general, fine.inv_w, fine.links, fine.ptr, fine.runs, *none_f, parts_f)
+                assert np.array_equal(split, general) and not np.array_equal(split, e0)
+                r = np.where(free, rng.normal(size=free.shape), 0.0)
+                rc_split, rc_general = np.full(free_c.shape, np.nan), np.full(free_c.shape, np.nan)
+                mgmod._RESTRICT[parallel](r, rc_split, fine.inv_w, fine.links, *fine.transfer[4:], parts_c)
+                mgmod._RESTRICT[parallel](r, rc_general, fine.inv_w, fine.links, coarse.ptr, coarse.runs, *none_c, parts_c)
+                assert np.array_equal(rc_split[free_c], rc_general[free_c])
+        assert seen_regular > 0 and seen_irregular > 0  # both paths ran
 
 
 def test_serial_and_threaded_stencil_kernels_agree(studies):
