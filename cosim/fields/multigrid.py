@@ -494,38 +494,52 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
 
 
 @numba.njit(cache=True)
-def _transfer_runs(free, links, inv_w, free_c):  # pragma: no cover - compiled
-    """The free cells of a level split for the transfers to and from the next coarser one (free cells
-    ``free_c``): runs (see :func:`_free_runs`) of irregular and of regular fine cells, then of irregular and
-    of regular coarse cells.  A fine cell is regular when it interpolates from all four coarse cells with
-    weights that need no renormalization (links 7, inv_w 1): away from the grid's edge and from no-flux
-    cells, 99.7 % of the 2048^2 cluttered map's cells and all of the maze's.  A coarse cell is regular when
-    its 4 x 4 fine cells are in the grid and each is fixed or regular."""
-    ny, nx = free.shape
+def _regular_masks(free, links, inv_w):  # pragma: no cover - compiled
+    """Masks (uint8) of the regular and the irregular free cells of a level (see :func:`_transfer_runs`):
+    one branch-free pass over the flat arrays."""
+    f, fl, w = free.ravel(), links.ravel(), inv_w.ravel()
+    reg, irr = np.empty(f.size, np.uint8), np.empty(f.size, np.uint8)
+    for k in range(f.size):
+        regular = np.uint8(fl[k] == 7) & np.uint8(w[k] == 1.0)
+        reg[k] = f[k] & regular
+        irr[k] = f[k] & (regular ^ np.uint8(1))
+    return reg.reshape(free.shape), irr.reshape(free.shape)
+
+
+@numba.njit(cache=True)
+def _regular_coarse(free_c, ptr, runs, ny, nx):  # pragma: no cover - compiled
+    """Masks (uint8) of the regular and the irregular free coarse cells, given the irregular fine cells' runs
+    (``ptr``, ``runs``) of an ``ny`` x ``nx`` fine level: fine row i is in the 4 x 4 of coarse rows
+    (i - 1) // 2 .. (i + 1) // 2, columns likewise, and a 4 x 4 beyond the grid is irregular too."""
     nyc, nxc = free_c.shape
-    reg, irr = np.zeros((ny, nx), np.uint8), np.zeros((ny, nx), np.uint8)
-    reg_c = free_c.copy()
+    reg = free_c.copy()
     for i in range(ny):
-        for j in range(nx):
-            if free[i, j]:
-                if links[i, j] == 7 and inv_w[i, j] == 1.0:
-                    reg[i, j] = 1
-                else:
-                    irr[i, j] = 1
-                    # fine row i is in the 4 x 4 of coarse rows (i - 1) // 2 .. (i + 1) // 2 (likewise columns)
-                    for ic in range(max((i - 1) // 2, 0), min((i + 1) // 2, nyc - 1) + 1):
-                        for jc in range(max((j - 1) // 2, 0), min((j + 1) // 2, nxc - 1) + 1):
-                            reg_c[ic, jc] = 0
-    for ic in range(nyc):  # a 4 x 4 beyond the grid: fine rows 2 ic - 1 .. 2 ic + 2, columns likewise
-        for jc in range(nxc):
-            if ic == 0 or jc == 0 or 2 * ic + 2 >= ny or 2 * jc + 2 >= nx:
-                reg_c[ic, jc] = 0
-    irr_c = free_c & (reg_c ^ 1)
-    ptr, runs = _free_runs(irr)
-    rptr, rruns = _free_runs(reg)
-    ptrc, runsc = _free_runs(irr_c)
-    rptrc, rrunsc = _free_runs(reg_c)
-    return ptr, runs, rptr, rruns, ptrc, runsc, rptrc, rrunsc
+        for k in range(ptr[i], ptr[i + 1]):
+            a, b = runs[k, 0], runs[k, 1]
+            for ic in range(max((i - 1) // 2, 0), min((i + 1) // 2, nyc - 1) + 1):
+                reg[ic, max((a - 1) // 2, 0):min(b // 2, nxc - 1) + 1] = 0
+    reg[0, :] = 0
+    reg[:, 0] = 0
+    for ic in range(nyc):
+        if 2 * ic + 2 >= ny:
+            reg[ic, :] = 0
+    for jc in range(nxc):
+        if 2 * jc + 2 >= nx:
+            reg[:, jc] = 0
+    return reg, free_c & (reg ^ 1)
+
+
+def _transfer_runs(fine: "_Level", coarse: "_Level") -> tuple[np.ndarray, ...]:
+    """The free cells of ``fine`` split for the transfers to and from ``coarse``: runs (see :func:`_free_runs`)
+    of irregular and of regular fine cells, then of irregular and of regular coarse cells.  A fine cell is
+    regular when it interpolates from all four coarse cells with weights that need no renormalization
+    (links 7, inv_w 1): away from the grid's edge and from no-flux cells, 99.7 % of the 2048^2 cluttered
+    map's cells and all of the maze's.  A coarse cell is regular when its 4 x 4 fine cells are in the grid
+    and each is fixed or regular."""
+    reg, irr = _regular_masks(fine.free, fine.links, fine.inv_w)
+    irr_runs = _free_runs(irr)
+    reg_c, irr_c = _regular_coarse(coarse.free, *irr_runs, *reg.shape)
+    return irr_runs + _free_runs(reg) + _free_runs(irr_c) + _free_runs(reg_c)
 
 
 def _compiled(fn, helpers: bool = False, reassoc: bool = False):
@@ -731,7 +745,7 @@ def _coarsen(lv: "_Level") -> "_Level":
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
     _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     coarse = _level(cxc, cyc, fixed_c, ground_c, active_c)
-    lv.transfer = _transfer_runs(lv.free, lv.links, lv.inv_w, coarse.free)
+    lv.transfer = _transfer_runs(lv, coarse)
     return coarse
 
 
