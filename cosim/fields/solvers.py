@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse.linalg as spl
 from pydantic import BaseModel, ConfigDict, Field as PydField
 
+from cosim.heap import kept_heap
 from cosim.hugepages import no_huge_pages
 from cosim.progress import notice, working
 
@@ -232,7 +233,8 @@ def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     from .kernels import ensure_compiled
 
     ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)" where progress shows
-    with working(f"solving field {ws.source} ({spec.method}, {ws.nx}x{ws.ny} cells)"), no_huge_pages():
+    with working(f"solving field {ws.source} ({spec.method}, {ws.nx}x{ws.ny} cells)"), no_huge_pages(), \
+            kept_heap():
         solution = _solve(ws, spec)
     info = solution.info
     log.info("%s: %s on %dx%d cells in %.3f s (%s, %d iterations)", ws.source, spec.method, ws.nx, ws.ny,
