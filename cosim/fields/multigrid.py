@@ -456,13 +456,13 @@ def _prolong_add_py(ec, e, inv_w, links, ptr, runs, rptr, rruns, parts):  # prag
 
 
 @numba.njit(cache=True)
-def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cover - compiled
-    """Per fine cell: which coarse neighbours it interpolates from besides its own coarse cell (``links``
+def _interpolation_weights(free, active_c, inv_w, links, cxc, cyc):  # pragma: no cover - compiled
+    """Per free fine cell: which coarse neighbours it interpolates from besides its own coarse cell (``links``
     bits 1: the x neighbour, 2: the y neighbour, 4: the diagonal one), and 1 / (sum of the bilinear
     weights of those that are active).  A neighbour is linked when the coarse face between it and the
     own coarse cell conducts (a diagonal one: along either two-face path): interpolating across a
     no-flux face (a maze wall inside the coarse cells) would mix corridors whose values have nothing
-    in common."""
+    in common.  Fixed fine cells take no correction: links and inv_w 0 (a maze band's box is 60 % fixed)."""
     ny, nx = inv_w.shape
     nyc, nxc = active_c.shape
     for i in range(ny):
@@ -471,6 +471,9 @@ def _interpolation_weights(active_c, inv_w, links, cxc, cyc):  # pragma: no cove
         yin = 0 <= ic2 < nyc
         iy = max(ic, ic2)  # the coarse y face between rows ic and ic2
         for j in range(nx):
+            if not free[i, j]:
+                inv_w[i, j], links[i, j] = 0.0, 0
+                continue
             jc = j // 2
             jc2 = jc - 1 if j % 2 == 0 else jc + 1
             xin = 0 <= jc2 < nxc
@@ -743,7 +746,7 @@ def _coarsen(lv: "_Level") -> "_Level":
     _coarse_masks(lv.free, lv.active, fixed_c, active_c)
     cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
     _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
-    _interpolation_weights(active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
+    _interpolation_weights(lv.free, active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     coarse = _level(cxc, cyc, fixed_c, ground_c, active_c)
     lv.transfer = _transfer_runs(lv, coarse)
     return coarse
@@ -829,7 +832,7 @@ class MultigridPreconditioner:
                         "merge regions separated by walls; that level is factorized by sparse LU (slower than "
                         "multigrid, memory grows with it)", *self.levels[-1].free.shape, self._coarse_cells.size)
         self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
-        self._f = [np.zeros(lv.diag.shape) for lv in self.levels]
+        self._f = [None] + [np.empty(lv.diag.shape) for lv in self.levels[1:]]  # read on free cells only, after the restriction writes them
         self._e = [np.zeros(lv.diag.shape) for lv in self.levels]
 
     def _coarse_inverse(self) -> None:
