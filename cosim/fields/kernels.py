@@ -26,7 +26,8 @@ def _dispatchers() -> list:
 
     out = [block._spline_gradient, rescaled._steps, rescaled._components, multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks,
            multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs,
-           multigrid._regular_masks, multigrid._regular_coarse]
+           multigrid._regular_masks, multigrid._regular_coarse,
+           multigrid._all_equal]
     for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
                  multigrid._DOT, multigrid._XPBY):
         out += list(pair)

@@ -594,6 +594,7 @@ class _Level:
     runs: np.ndarray
     cells: int  # free cells: what a kernel pass costs
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
+    grounded: bool = True  # whether ``ground`` may be non-zero (the finest level's is 0)
     # irregular and regular runs of this level's free cells (prolongation) and of the next level's (restriction)
     transfer: tuple[np.ndarray, ...] | None = None
 
@@ -620,10 +621,12 @@ class _Level:
 
 
 @numba.njit(cache=True)
-def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma: no cover - compiled
+def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c, grounded):  # pragma: no cover - compiled
     """Accumulate coarse conductances (half the fine faces between free cells of different coarse
     cells, or towards a fixed coarse cell) and coarse ground conductances (half the fine faces from
-    a free cell to a fixed cell that the coarse grid does not keep fixed, plus half the fine ground)."""
+    a free cell to a fixed cell that the coarse grid does not keep fixed, plus half the fine ground,
+    if ``grounded``: the finest level has none).  The common face, between two free cells, takes one
+    test of its parity; the rest the general case (the 2048^2 level 34 -> 13 ms)."""
     ny, nx = free.shape
     nyc, nxc = fixed_c.shape
     for i in range(ny):
@@ -636,12 +639,13 @@ def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma
                 if free[i, 0 if j == 0 else nx - 1]:
                     cxc[ic, 0 if j == 0 else nxc] += c
                 continue
-            ja, jb = (j - 1) // 2, j // 2
             fa, fb = free[i, j - 1], free[i, j]
             if fa and fb:
-                if ja != jb:
-                    cxc[ic, jb] += c
-            elif fa:
+                if j % 2 == 0:  # between coarse cells (j - 1) // 2 and j // 2
+                    cxc[ic, j // 2] += c
+                continue
+            ja, jb = (j - 1) // 2, j // 2
+            if fa:
                 if ja != jb and fixed_c[ic, jb]:
                     cxc[ic, jb] += c
                 else:
@@ -652,34 +656,37 @@ def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c):  # pragma
                 else:
                     ground_c[ic, jb] += 2 * GROUND * c
     for i in range(ny + 1):
+        edge = i == 0 or i == ny
+        between = i % 2 == 0  # rows i - 1 and i in coarse rows (i - 1) // 2 and i // 2
+        ia, ib = (i - 1) // 2, i // 2
         for j in range(nx):
-            jc = j // 2
             c = 0.5 * cy[i, j]
             if c == 0.0:
                 continue
-            if i == 0 or i == ny:
+            jc = j // 2
+            if edge:
                 if free[0 if i == 0 else ny - 1, j]:
                     cyc[0 if i == 0 else nyc, jc] += c
                 continue
-            ia, ib = (i - 1) // 2, i // 2
             fa, fb = free[i - 1, j], free[i, j]
             if fa and fb:
-                if ia != ib:
+                if between:
                     cyc[ib, jc] += c
             elif fa:
-                if ia != ib and fixed_c[ib, jc]:
+                if between and fixed_c[ib, jc]:
                     cyc[ib, jc] += c
                 else:
                     ground_c[ia, jc] += 2 * GROUND * c
             elif fb:
-                if ia != ib and fixed_c[ia, jc]:
+                if between and fixed_c[ia, jc]:
                     cyc[ib, jc] += c
                 else:
                     ground_c[ib, jc] += 2 * GROUND * c
-    for i in range(ny):
-        for j in range(nx):
-            if free[i, j]:
-                ground_c[i // 2, j // 2] += 0.5 * ground[i, j]
+    if grounded:
+        for i in range(ny):
+            for j in range(nx):
+                if free[i, j]:
+                    ground_c[i // 2, j // 2] += 0.5 * ground[i, j]
 
 
 @numba.njit(cache=True)
@@ -745,7 +752,7 @@ def _coarsen(lv: "_Level") -> "_Level":
     fixed_c, active_c = np.empty((nyc, nxc), np.bool_), np.empty((nyc, nxc), np.bool_)
     _coarse_masks(lv.free, lv.active, fixed_c, active_c)
     cxc, cyc, ground_c = np.zeros((nyc, nxc + 1)), np.zeros((nyc + 1, nxc)), np.zeros((nyc, nxc))
-    _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c)
+    _coarsen_faces(lv.cx, lv.cy, lv.free, lv.ground, fixed_c, cxc, cyc, ground_c, lv.grounded)
     _interpolation_weights(lv.free, active_c.astype(np.float64), lv.inv_w, lv.links, cxc, cyc)
     coarse = _level(cxc, cyc, fixed_c, ground_c, active_c)
     lv.transfer = _transfer_runs(lv, coarse)
@@ -764,6 +771,18 @@ def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray
     ptr, runs = _free_runs(free)
     return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8),
                   ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()))
+
+
+@numba.njit(cache=True)
+def _all_equal(a):  # pragma: no cover - compiled
+    """Whether every element of the 2-d array ``a`` (not empty) equals its first (stops at the first that
+    does not; numpy's ``(a == a[0, 0]).all()`` forms the whole comparison first: 0.45 ms a maze band)."""
+    first = a[0, 0]
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if a[i, j] != first:
+                return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -814,8 +833,9 @@ class MultigridPreconditioner:
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
         self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
+        self.levels[0].grounded = False
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
-        if inner_x.size and inner_y.size and (inner_x == inner_x.flat[0]).all() and (inner_y == inner_y.flat[0]).all():
+        if inner_x.size and inner_y.size and _all_equal(inner_x) and _all_equal(inner_y):
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
         coarsest = _COARSEST_CELLS[problem.fixed.size >= 1 << 16]
         self.stopped_at_split = False
