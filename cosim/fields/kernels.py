@@ -24,9 +24,9 @@ _ready = False
 def _dispatchers() -> list:
     from . import block, multigrid, rescaled
 
-    out = [block._spline_gradient, rescaled._steps, rescaled._components, multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks,
-           multigrid._level_arrays, multigrid._interpolation_weights, multigrid._free_runs,
-           multigrid._regular_masks, multigrid._regular_coarse,
+    out = [block._spline_gradient, rescaled._steps, rescaled._components, rescaled._interface, rescaled._unknown,
+           multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks, multigrid._level_arrays,
+           multigrid._interpolation_weights, multigrid._free_runs, multigrid._regular_masks, multigrid._regular_coarse,
            multigrid._all_equal]
     for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
                  multigrid._DOT, multigrid._XPBY):
@@ -69,7 +69,7 @@ def ensure_compiled(notify: Callable[[str], None] | None = None) -> float:
     if _ready:
         return 0.0
     from . import multigrid
-    from .rescaled import _components, _steps
+    from .rescaled import _components, _interface, _steps, _unknown
 
     t0 = time.perf_counter()
     if not cached():
@@ -86,6 +86,8 @@ def ensure_compiled(notify: Callable[[str], None] | None = None) -> float:
         multigrid.PARALLEL_CELLS = saved
     _steps(np.ones((3, 3), np.bool_), np.eye(3, dtype=np.bool_), 2)
     _components(np.eye(3, dtype=np.bool_))
+    _interface(np.eye(3, dtype=np.bool_), np.zeros((3, 3)))
+    _unknown(np.eye(3, dtype=np.bool_), np.zeros((3, 3)))
     from .block import _spline_gradient  # the guidance spline's gradient (gradient paths, plots)
 
     _spline_gradient(np.zeros((8, 8)), 0.0, 0.0, 1.0, 1.0, np.full((1, 2), 4.0), np.empty((1, 2)))

@@ -181,6 +181,35 @@ def _components(todo):  # pragma: no cover - compiled
     return labels, boxes
 
 
+@numba.njit(cache=True)
+def _interface(mask, known):  # pragma: no cover - compiled
+    """The interface of region ``mask``: the cells outside it next to it (4-neighbours) whose ``known``
+    value is finite (its Dirichlet data), and the region's cells next to those (where the steps from the
+    interface start).  One pass: numpy took five over the box (``~mask & dilate(mask) & isfinite``, then
+    ``mask & dilate(data)``)."""
+    ny, nx = mask.shape
+    data, seeds = np.zeros((ny, nx), np.bool_), np.zeros((ny, nx), np.bool_)
+    for i in range(ny):
+        for j in range(nx):
+            if not mask[i, j]:
+                continue
+            for a, b in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)):
+                if 0 <= a < ny and 0 <= b < nx and not mask[a, b] and np.isfinite(known[a, b]):
+                    data[a, b] = True
+                    seeds[i, j] = True
+    return data, seeds
+
+
+@numba.njit(cache=True)
+def _unknown(fixed, log_u):  # pragma: no cover - compiled
+    """Free cells whose log U is not known yet (not finite), in one pass."""
+    out = np.empty(fixed.shape, np.bool_)
+    f, v, o = fixed.ravel(), log_u.ravel(), out.ravel()
+    for k in range(f.size):
+        o[k] = not f[k] and not np.isfinite(v[k])
+    return out
+
+
 def _dilate4(mask: np.ndarray) -> np.ndarray:
     """``mask`` grown by one 4-neighbour step."""
     out = mask.copy()
@@ -227,10 +256,10 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
     rs, cs = _grow(box, (ny, nx))
     mask = labels[rs, cs] == k
     known = log_u[rs, cs]
-    data = ~mask & _dilate4(mask) & np.isfinite(known)  # the interface: known 4-neighbours
+    data, seeds = _interface(mask, known)  # the interface: known 4-neighbours
     if not data.any():  # cannot happen for cells connected to the target; guard against a silent zero
         raise FieldError(f"rescaled solve: a region of {int(mask.sum())} cells has no known neighbour")
-    dist = _steps(mask, mask & _dilate4(data), depth)
+    dist = _steps(mask, seeds, depth)
     band = mask & (dist <= depth)
     near_cut = None
     if not band.all() or (mask & ~band).any():
@@ -391,7 +420,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
             through |= cut_limited
             if pc.dist is not None and ok.any():
                 reached = max(reached, int(pc.dist[ok].max()))
-        todo = ~problem.fixed & ~np.isfinite(log_u)
+        todo = _unknown(problem.fixed, log_u)
         depth = max(MIN_DEPTH, int(BAND_FACTOR * reached), 2 * depth if through else 0)
         log.debug("rescaled solve: stage %d reached %d steps, next depth %d", stages, reached, depth)
         pieces, batch = [], None
