@@ -29,7 +29,7 @@ def _dispatchers() -> list:
            multigrid._interpolation_weights, multigrid._free_runs, multigrid._regular_masks, multigrid._regular_coarse,
            multigrid._all_equal]
     for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
-                 multigrid._DOT, multigrid._XPBY):
+                 multigrid._DOT, multigrid._ADVANCE):
         out += list(pair)
     return out
 

@@ -275,14 +275,14 @@ def _residual_py(e, f, cx, cy, diag, r, ptr, runs, parts):  # pragma: no cover -
     return acc
 
 
-def _step_py(u, r, p, q, alpha, ptr, runs, parts):  # pragma: no cover - compiled
-    """u += alpha p, r += alpha q on free cells; returns |r|^2 (one pass for CG)."""
+def _step_py(r, q, alpha, ptr, runs, parts):  # pragma: no cover - compiled
+    """r += alpha q on free cells; returns |r|^2 (one pass for CG; the iterate's own update, x += alpha p,
+    waits for :func:`_advance_py`, which reads p anyway)."""
     acc = 0.0
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             for k in range(ptr[i], ptr[i + 1]):
                 for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
-                    u[i, j] += alpha * p[i, j]
                     r[i, j] += alpha * q[i, j]
                     acc += r[i, j] * r[i, j]
     return acc
@@ -299,12 +299,14 @@ def _dot_py(a, b, ptr, runs, parts):  # pragma: no cover - compiled
     return acc
 
 
-def _xpby_py(p, z, beta, ptr, runs, parts):  # pragma: no cover - compiled
-    """p = z + beta p on free cells."""
+def _advance_py(x, p, z, alpha, beta, ptr, runs, parts):  # pragma: no cover - compiled
+    """x += alpha p, then p = z + beta p, on free cells: the CG iterate and search direction in one pass
+    over p (12 grid-array passes per iteration instead of 13)."""
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
             for k in range(ptr[i], ptr[i + 1]):
                 for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
+                    x[i, j] += alpha * p[i, j]
                     p[i, j] = z[i, j] + beta * p[i, j]
 
 
@@ -564,7 +566,7 @@ def _compiled(fn, helpers: bool = False, reassoc: bool = False):
 
 _SWEEP, _SWEEP2 = _compiled(_sweep_py, helpers=True), _compiled(_sweep2_py, helpers=True)
 _RESIDUAL = _compiled(_residual_py, helpers=True, reassoc=True)
-_RESTRICT, _PROLONG, _XPBY = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _xpby_py))
+_RESTRICT, _PROLONG, _ADVANCE = (_compiled(f) for f in (_restrict_py, _prolong_add_py, _advance_py))
 _STEP, _DOT = (_compiled(f, reassoc=True) for f in (_step_py, _dot_py))
 PARALLEL_CELLS = 3 << 16  # levels with at least this many free cells use the threaded kernels. A threaded call costs 10-40 us, and the vectorized kernels do 65 536 cells in less: in-process A/B of whole solves, the 980^2 maze (bands of 10 000 - 180 000 cells) 0.71 s at 1 << 14, 0.73 at 1 << 16, 0.67 at 3 << 16; cluttered 2048^2 (levels of 3.5 M, 900 000, 230 000 cells) unchanged down to 1 << 16, slower at 1 << 18, which leaves its 230 000-cell level serial
 
@@ -966,7 +968,7 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     lv = mg.levels[0]
     k = int(lv.parallel)
     runs = (lv.ptr, lv.runs, lv.parts)
-    _step, _dot, _xpby = _STEP[k], _DOT[k], _XPBY[k]
+    _step, _dot, _advance = _STEP[k], _DOT[k], _ADVANCE[k]
     free = lv.free.view(np.bool_)
     u0 = problem.initial()
     b = _load(problem, mg, u0)
@@ -982,13 +984,14 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     it = 0
     while res > tol and it < max_iter:
         alpha = -rz / mg.residual(p, 0.0, q)  # q = -A p, and p q
-        res = float(np.sqrt(_step(x, r, p, q, alpha, *runs))) / b_norm
+        res = float(np.sqrt(_step(r, q, alpha, *runs))) / b_norm
         it += 1
         if res <= tol:
+            x += alpha * p  # the last step's iterate update (p is 0 on fixed cells, as x is)
             break
         z = mg.apply(r)
         rz_new = _dot(r, z, *runs)
-        _xpby(p, z, rz_new / rz, *runs)
+        _advance(x, p, z, alpha, rz_new / rz, *runs)
         rz = rz_new
     mg.residual(x, b, q)
     true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
