@@ -211,7 +211,8 @@ def _sweep_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma:
             _row(e, f, cx, cy, inv_diag, b - 1, second, False, ptr, runs)
 
 
-def _sweep2_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma: no cover - compiled
+def _sweep2_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts,
+               ec, inv_w, links, tptr, truns, trptr, trruns, prolong):  # pragma: no cover - compiled
     """Two red-black sweeps (the first from e = 0 if ``zero``), each colour ``first`` then the other, in
     one pass over memory: the second sweep trails the first by two rows, so each row is read from
     memory once for both (the finest level of a large map is memory-bound).  Every cell sees the
@@ -219,11 +220,24 @@ def _sweep2_py(e, f, cx, cy, inv_diag, first, zero, ptr, runs, parts):  # pragma
     rows a <= i < b: the first sweep as in :func:`_sweep_py`; the second sweep's first colour at row
     i - 2 >= a + 2 (the first sweep is complete on rows i - 3 .. i - 1) and its second colour at row
     i - 3 >= a + 3.  Then, once all chunks are there: the first sweep's second colour on the chunks'
-    edge rows; the second sweep's first colour on the rows it skipped; its second colour on the rest."""
+    edge rows; the second sweep's first colour on the rows it skipped; its second colour on the rest.
+
+    ``prolong``: first add the coarse correction ``ec`` (:func:`_prolong_add_py`, with the prolongation's
+    ``inv_w``, ``links`` and runs), row i + 1 just before the sweep's first update of row i reads it (the
+    chunks' edge rows before any sweep), so the post-smoothing reads e from memory once for the
+    prolongation and both sweeps: the same numbers as the two kernels one after the other, bit for bit."""
     second = 1 - first
+    if prolong:
+        for k in numba.prange(parts.size - 1):
+            a, b = parts[k], parts[k + 1]
+            for edge in range(2):
+                if (edge == 0 and b > a) or (edge == 1 and b - 1 > a):
+                    _prolong_row(ec, e, inv_w, links, tptr, truns, trptr, trruns, a if edge == 0 else b - 1)
     for k in numba.prange(parts.size - 1):
         a, b = parts[k], parts[k + 1]
         for i in range(a, b):
+            if prolong and a + 1 <= i + 1 < b - 1:
+                _prolong_row(ec, e, inv_w, links, tptr, truns, trptr, trruns, i + 1)
             for lag in range(4):  # one call site: every inlined copy of _row costs compile time
                 row = i - lag
                 if row >= a + lag:  # rows i, i - 1 > a, i - 2 >= a + 2, i - 3 >= a + 3
@@ -418,6 +432,38 @@ def _interpolate_regular(ec, e, i, ic, ic2, j):  # pragma: no cover - compiled
     e[i, j] += 0.5625 * ec[ic, jc] + 0.1875 * ec[ic, jc2] + 0.1875 * ec[ic2, jc] + 0.0625 * ec[ic2, jc2]
 
 
+@numba.njit(inline="always", cache=True)
+def _prolong_row(ec, e, inv_w, links, ptr, runs, rptr, rruns, i):  # pragma: no cover - compiled
+    """:func:`_prolong_add_py` on row i."""
+    ic = i // 2
+    ic2 = ic - 1 if i % 2 == 0 else ic + 1
+    for k in range(rptr[i], rptr[i + 1]):
+        a, b = rruns[k, 0], rruns[k, 1]
+        if a % 2:
+            _interpolate_regular(ec, e, i, ic, ic2, np.uint64(a))
+            a += 1
+        for jc in range(np.uint64(a // 2), np.uint64(b // 2)):  # fine cells 2 jc, 2 jc + 1: unit-stride loads
+            own, own_y = ec[ic, jc], ec[ic2, jc]
+            j = _TWO * jc
+            e[i, j] += 0.5625 * own + 0.1875 * ec[ic, jc - _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc - _ONE]
+            e[i, j + _ONE] += 0.5625 * own + 0.1875 * ec[ic, jc + _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc + _ONE]
+        if b % 2 and b - 1 >= a:
+            _interpolate_regular(ec, e, i, ic, ic2, np.uint64(b - 1))
+    for k in range(ptr[i], ptr[i + 1]):
+        for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
+            jc = j // _TWO
+            jc2 = jc - _ONE if j % _TWO == 0 else jc + _ONE  # wraps at j = 0: then unlinked, not read
+            fl = links[i, j]
+            s = 0.5625 * ec[ic, jc]
+            if fl & 1:
+                s += 0.1875 * ec[ic, jc2]
+            if fl & 2:
+                s += 0.1875 * ec[ic2, jc]
+            if fl & 4:
+                s += 0.0625 * ec[ic2, jc2]
+            e[i, j] += s * inv_w[i, j]
+
+
 def _prolong_add_py(ec, e, inv_w, links, ptr, runs, rptr, rruns, parts):  # pragma: no cover - compiled
     """Cell-centred bilinear interpolation (9/16, 3/16, 3/16, 1/16) added on free cells, from the
     coarse neighbours ``links`` allows (bit 1: x, 2: y, 4: diagonal), the weights renormalized over
@@ -425,36 +471,9 @@ def _prolong_add_py(ec, e, inv_w, links, ptr, runs, rptr, rruns, parts):  # prag
     as a Dirichlet one must.  The free cells come as runs of irregular ones (``ptr``, ``runs``) and of
     regular ones (``rptr``, ``rruns``: all links, inv_w 1, see :func:`_transfer_runs`), which skip
     loading links and inv_w (the same sum: s inv_w with inv_w = 1 is s)."""
-    ny, nx = e.shape
     for t in numba.prange(parts.size - 1):
         for i in range(parts[t], parts[t + 1]):
-            ic = i // 2
-            ic2 = ic - 1 if i % 2 == 0 else ic + 1
-            for k in range(rptr[i], rptr[i + 1]):
-                a, b = rruns[k, 0], rruns[k, 1]
-                if a % 2:
-                    _interpolate_regular(ec, e, i, ic, ic2, np.uint64(a))
-                    a += 1
-                for jc in range(np.uint64(a // 2), np.uint64(b // 2)):  # fine cells 2 jc, 2 jc + 1: unit-stride loads
-                    own, own_y = ec[ic, jc], ec[ic2, jc]
-                    j = _TWO * jc
-                    e[i, j] += 0.5625 * own + 0.1875 * ec[ic, jc - _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc - _ONE]
-                    e[i, j + _ONE] += 0.5625 * own + 0.1875 * ec[ic, jc + _ONE] + 0.1875 * own_y + 0.0625 * ec[ic2, jc + _ONE]
-                if b % 2 and b - 1 >= a:
-                    _interpolate_regular(ec, e, i, ic, ic2, np.uint64(b - 1))
-            for k in range(ptr[i], ptr[i + 1]):
-                for j in range(np.uint64(runs[k, 0]), np.uint64(runs[k, 1])):
-                    jc = j // _TWO
-                    jc2 = jc - _ONE if j % _TWO == 0 else jc + _ONE  # wraps at j = 0: then unlinked, not read
-                    fl = links[i, j]
-                    s = 0.5625 * ec[ic, jc]
-                    if fl & 1:
-                        s += 0.1875 * ec[ic, jc2]
-                    if fl & 2:
-                        s += 0.1875 * ec[ic2, jc]
-                    if fl & 4:
-                        s += 0.0625 * ec[ic2, jc2]
-                    e[i, j] += s * inv_w[i, j]
+            _prolong_row(ec, e, inv_w, links, ptr, runs, rptr, rruns, i)
 
 
 @numba.njit(cache=True)
@@ -902,20 +921,25 @@ class MultigridPreconditioner:
         nxt = self.levels[k + 1]
         fc = self._f[k + 1]
 
-        def smooth(first: int, zero: bool) -> None:  # ``smoothing`` sweeps, two at a time in one pass
+        transfer = lv.transfer
+
+        def smooth(first: int, zero: bool, ec: np.ndarray | None = None) -> None:
+            """``smoothing`` sweeps, two at a time in one pass; after adding the correction ``ec`` (fused into
+            the first pair's pass)."""
+            if ec is not None and self.smoothing < 2:
+                prolong(ec, e, lv.inv_w, lv.links, *transfer[:4], parts)
             for n in range(self.smoothing // 2):
-                sweep2(e, f, cx, cy, lv.inv_diag, first, zero and n == 0, lv.ptr, lv.runs, parts)
+                fuse = ec is not None and n == 0
+                sweep2(e, f, cx, cy, lv.inv_diag, first, zero and n == 0, lv.ptr, lv.runs, parts,
+                       ec if fuse else e, lv.inv_w, lv.links, *transfer[:4], fuse)
             if self.smoothing % 2:
                 sweep(e, f, cx, cy, lv.inv_diag, first, zero and self.smoothing == 1, lv.ptr, lv.runs, parts)
 
         smooth(0, True)  # the first sweep from e = 0: no fill
         r = self._r[k]
         residual(e, f, cx, cy, lv.diag, r, lv.ptr, lv.runs, parts)
-        transfer = lv.transfer
         nxt.kernels[2](r, fc, lv.inv_w, lv.links, *transfer[4:], nxt.parts)
-        ec = self._cycle(k + 1, fc)
-        prolong(ec, e, lv.inv_w, lv.links, *transfer[:4], parts)
-        smooth(1, False)
+        smooth(1, False, self._cycle(k + 1, fc))
         return e
 
     @property

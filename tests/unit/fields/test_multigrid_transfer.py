@@ -95,6 +95,32 @@ def test_regular_transfer_paths_match_the_general_ones(studies, method):
         assert seen_regular > 0 and seen_irregular > 0  # both paths ran
 
 
+@pytest.mark.parametrize("method", ["dirichlet", "neumann"])
+def test_prolongation_fused_into_the_sweeps_equals_the_two_kernels(studies, method):
+    """The post-smoothing's pair of sweeps with the coarse correction added in the same pass gives, bit for
+    bit, what the prolongation followed by the pair gives, on every level, for any split of the rows (chunks of
+    one row and empty ones too)."""
+    rng = np.random.default_rng(4)
+    for ws in workspaces(studies):
+        mg = mgmod.MultigridPreconditioner(build_problem(ws, SolverSpec(method=method)))
+        for fine, coarse in zip(mg.levels, mg.levels[1:]):
+            free, ny = fine.free != 0, fine.free.shape[0]
+            cx, cy = fine.uniform if fine.uniform is not None else (fine.cx, fine.cy)
+            ec = np.where(coarse.free != 0, rng.normal(size=coarse.free.shape), 0.0)
+            e0 = np.where(free, rng.normal(size=free.shape), 0.0)
+            f = np.where(free, rng.normal(size=free.shape), 0.0)
+            splits = [np.array([0, ny]), mgmod._partition(fine.ptr, fine.runs, 2), mgmod._partition(fine.ptr, fine.runs, 5),
+                      np.array([0, 1, 1, 2, ny // 2, ny // 2 + 1, ny])]
+            for parallel, parts in [(0, splits[0])] + [(1, p) for p in splits]:
+                expected, got = e0.copy(), e0.copy()
+                mgmod._PROLONG[parallel](ec, expected, fine.inv_w, fine.links, *fine.transfer[:4], parts)
+                mgmod._SWEEP2[parallel](expected, f, cx, cy, fine.inv_diag, 1, False, fine.ptr, fine.runs, parts,
+                                        expected, fine.inv_w, fine.links, *fine.transfer[:4], False)
+                mgmod._SWEEP2[parallel](got, f, cx, cy, fine.inv_diag, 1, False, fine.ptr, fine.runs, parts,
+                                        ec, fine.inv_w, fine.links, *fine.transfer[:4], True)
+                assert np.array_equal(got, expected) and not np.array_equal(got, e0)
+
+
 def test_serial_and_threaded_stencil_kernels_agree(studies):
     """The serial sweep and residual (compiled without reference counting, see multigrid._compiled) give
     the threaded kernels' numbers bit for bit, on every level of a maze, however the rows are split into

@@ -104,5 +104,6 @@ def test_two_fused_sweeps_equal_two_sweeps_bit_for_bit(seed, ny, nx, uniform, fi
     for parallel in (0, 1):
         for parts in splits:
             got = start.copy()
-            mgmod._SWEEP2[parallel](got, f, cx, cy, lv.inv_diag, first, bool(zero), lv.ptr, lv.runs, parts)
+            mgmod._SWEEP2[parallel](got, f, cx, cy, lv.inv_diag, first, bool(zero), lv.ptr, lv.runs, parts,
+                                    got, lv.inv_w, lv.links, lv.ptr, lv.runs, lv.ptr, lv.runs, False)
             assert np.array_equal(got, expected)
