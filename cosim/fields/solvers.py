@@ -229,7 +229,7 @@ def dirichlet_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, backe
 def solve(ws: Workspace, spec: SolverSpec) -> GridSolution:
     """Solve the BVP named by ``spec.method`` on ``ws`` (kernels compiled first, outside the solve time; a
     solve over 2 s shows its elapsed time on stderr; numpy's huge-page advice off, see
-    :mod:`cosim.hugepages`)."""
+    :mod:`cosim.hugepages`; freed memory kept in the C heap while it runs, see :mod:`cosim.heap`)."""
     from .kernels import ensure_compiled
 
     ensure_compiled(notify=notice)  # "compiling solver kernels (first run only)" where progress shows
