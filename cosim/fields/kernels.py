@@ -28,7 +28,9 @@ def _dispatchers() -> list:
            multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks, multigrid._level_arrays,
            multigrid._interpolation_weights, multigrid._free_runs, multigrid._regular_masks, multigrid._regular_coarse,
            multigrid._all_equal]
-    for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._PROLONG, multigrid._STEP,
+    # not the single sweep and the prolongation: with the default two sweeps a side the V-cycle runs
+    # neither (the prolongation is fused into the post-smoothing's pass); they compile on first use
+    for pair in (multigrid._SWEEP2, multigrid._RESIDUAL, multigrid._RESTRICT, multigrid._STEP,
                  multigrid._DOT, multigrid._ADVANCE):
         out += list(pair)
     return out

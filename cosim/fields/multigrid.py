@@ -858,7 +858,8 @@ SLOW_COARSE = 16_384  # a factorized coarse level larger than this is logged as 
 class MultigridPreconditioner:
     """Symmetric V-cycle for the correction equation of a :class:`GridProblem`: ``smoothing`` red-black
     sweeps before and after the coarse correction, two at a time in one pass (:func:`_sweep2_py`; an
-    odd count's last one by :func:`_sweep_py`, compiled on first use)."""
+    odd count's last one by :func:`_sweep_py`, compiled on first use), the coarse correction added in
+    the first pair's pass after it (by :func:`_prolong_add_py` only with fewer than two sweeps a side)."""
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
