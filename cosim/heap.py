@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import os
 import threading
 from collections.abc import Iterator
@@ -27,8 +28,9 @@ _depth = 0
 _lock = threading.Lock()
 
 
+@functools.cache
 def _libc():
-    """The process's C library if it has glibc's ``mallopt`` and ``malloc_trim``, else None."""
+    """The process's C library if it has glibc's ``mallopt`` and ``malloc_trim``, else None (looked up once)."""
     try:
         libc = ctypes.CDLL(None)
         libc.mallopt, libc.malloc_trim  # noqa: B018 - AttributeError where they are missing

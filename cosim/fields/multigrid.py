@@ -615,7 +615,7 @@ class _Level:
     runs: np.ndarray
     cells: int  # free cells: what a kernel pass costs
     uniform: tuple[float, float] | None = None  # (cx, cy) when all interior faces share them
-    grounded: bool = True  # whether ``ground`` may be non-zero (the finest level's is 0)
+    grounded: bool = True  # whether ``ground`` may be non-zero (the finest level, built without ``active``, has none)
     # irregular and regular runs of this level's free cells (prolongation) and of the next level's (restriction)
     transfer: tuple[np.ndarray, ...] | None = None
 
@@ -647,7 +647,7 @@ def _coarsen_faces(cx, cy, free, ground, fixed_c, cxc, cyc, ground_c, grounded):
     cells, or towards a fixed coarse cell) and coarse ground conductances (half the fine faces from
     a free cell to a fixed cell that the coarse grid does not keep fixed, plus half the fine ground,
     if ``grounded``: the finest level has none).  The common face, between two free cells, takes one
-    test of its parity; the rest the general case (the 2048^2 level 34 -> 13 ms)."""
+    test of its parity; the rest the general case (the 2048^2 level 28 -> 23 ms)."""
     ny, nx = free.shape
     nyc, nxc = fixed_c.shape
     for i in range(ny):
@@ -800,7 +800,7 @@ def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray
     _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine)
     ptr, runs = _free_runs(free)
     return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8),
-                  ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()))
+                  ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()), grounded=not fine)
 
 
 @numba.njit(cache=True)
@@ -864,7 +864,6 @@ class MultigridPreconditioner:
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
         self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
-        self.levels[0].grounded = False
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
         if inner_x.size and inner_y.size and _all_equal(inner_x) and _all_equal(inner_y):
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))

@@ -96,7 +96,7 @@ def _steps(mask, seeds, limit):  # pragma: no cover - compiled
                 qi[tail] = i
                 qj[tail] = j
                 tail += 1
-    while head < tail:
+    while head < tail:  # the four neighbours written out: an inlined helper for them compiled 10x slower
         i, j = qi[head], qj[head]
         head += 1
         d = dist[i, j] + 1
@@ -375,7 +375,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
     n_free = int(free.sum())
     depth = max(MIN_DEPTH, int(FIRST_DEPTH * np.sqrt(n_free)))
     # steps from the data of the first stage: how deep it reaches sets the next band's depth
-    first = _steps(free, free & _dilate4(known), free.size)
+    first = _steps(free, _interface(free, log_u)[1], free.size)
     ghosts = any(np.any(v) for v in problem.edge_values().values())
     far = int((first > depth)[free].sum())
     if n_free < FIRST_BAND_MIN or ghosts or far < FIRST_CUT * n_free or (first > free.size)[free].any():
