@@ -9,6 +9,11 @@ Inside :func:`kept_heap`, ``mmap`` is off for ``malloc`` (``M_MMAP_MAX`` 0) and 
 trimmed (``M_TRIM_THRESHOLD``), so a freed array's pages serve the next one; on leaving, the
 defaults are restored and ``malloc_trim`` returns the free memory to the system.  Elsewhere than
 glibc (no ``mallopt``) it does nothing; ``COSIM_KEEP_HEAP=off`` turns it off.
+
+A free chunk the block leaves below an array still alive (one the caller keeps) stays in malloc's
+bins after it: its pages are returned, but later large arrays are taken from it rather than mapped
+afresh, so they keep reusing each other's pages outside the block as well (and are not unmapped
+when freed) until that chunk is used up or the array above it is freed.
 """
 
 from __future__ import annotations
