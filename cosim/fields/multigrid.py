@@ -13,7 +13,10 @@ coarse cell still has free children) becomes a "ground" conductance on the coars
 diagonal, so obstacles and walls keep acting as Dirichlet conditions on every
 level, while no-flux obstacles (inactive cells) do not pull the interpolated
 correction to zero.  With these, 8-10 CG iterations reach 1e-8 from 64^2 to
-2048^2, for Dirichlet, eq 1 and gamma-harmonic problems alike.
+2048^2, for Dirichlet, eq 1 and gamma-harmonic problems alike.  Where 2x2 coarsening
+would merge regions that no-flux walls keep apart, the hierarchy stops: that level is
+factorized if small, else corrected by one algebraic (smoothed aggregation) cycle, the
+one place where geometric coarsening cannot follow the map.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np  # noqa: E402
 from numba.core import types as nbtypes  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
+from .errors import FieldError  # noqa: E402
 from .problem import GridProblem  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -753,10 +757,9 @@ def _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine):  #
                 active[i, j] = is_free or (fixed[i, j] and faces > 0)
 
 
-def _sparse_level_lu(lv: "_Level", cells: np.ndarray):
-    """Sparse LU of a level's operator on its free cells (singular regions get a tiny diagonal shift)."""
+def _level_matrix(lv: "_Level", cells: np.ndarray):
+    """A level's operator on its free cells ``cells`` (flat indices) as a CSC matrix."""
     import scipy.sparse as sp
-    import scipy.sparse.linalg as spl
 
     ny, nx = lv.diag.shape
     index = -np.ones(ny * nx, np.int64)
@@ -768,11 +771,34 @@ def _sparse_level_lu(lv: "_Level", cells: np.ndarray):
         rows += [a[both], b[both]]
         cols += [b[both], a[both]]
         vals += [-c[both], -c[both]]
-    m = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(cells.size,) * 2)
+    return sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(cells.size,) * 2)
+
+
+def _regularized(m, lv: "_Level", cells: np.ndarray):
+    """``m`` with a tiny diagonal shift: a region without Dirichlet coupling (pure no-flux) is singular."""
+    import scipy.sparse as sp
+
+    return (m + 1e-12 * float(lv.diag.ravel()[cells].mean()) * sp.identity(cells.size)).tocsc()
+
+
+def _sparse_level_lu(lv: "_Level", cells: np.ndarray):
+    """Sparse LU of a level's operator on its free cells (singular regions get a tiny diagonal shift)."""
+    import scipy.sparse.linalg as spl
+
+    m = _level_matrix(lv, cells)
     try:
         return spl.splu(m)
-    except RuntimeError:  # a region without Dirichlet coupling (pure no-flux): regularize
-        return spl.splu((m + 1e-12 * float(lv.diag.ravel()[cells].mean()) * sp.identity(cells.size)).tocsc())
+    except RuntimeError:
+        return spl.splu(_regularized(m, lv, cells))
+
+
+def _algebraic_cycle(lv: "_Level", cells: np.ndarray):
+    """One smoothed-aggregation V-cycle (pyamg) for a level's operator: the coarse correction where geometric
+    coarsening would merge regions apart and the level is too large to factorize.  Symmetric (symmetric
+    Gauss-Seidel before and after), so the V-cycle around it stays a CG preconditioner."""
+    import pyamg
+
+    return pyamg.smoothed_aggregation_solver(_regularized(_level_matrix(lv, cells), lv, cells).tocsr()).aspreconditioner(cycle="V")
 
 
 def _coarsen(lv: "_Level") -> "_Level":
@@ -850,9 +876,19 @@ def _split_blocks(cx, cy, free, active):  # pragma: no cover - compiled
 
 
 SPLIT_FRACTION = 0.01  # stop coarsening where more coarse cells than this would merge separated regions
-COARSE_DIRECT_MAX = 65_536  # ... if the level is at most this large (it is then factorized by sparse LU)
+COARSE_DIRECT_MAX = 65_536  # ... and factorize that level by sparse LU if it is at most this large, else correct it by AMG
 DENSE_COARSE_MAX = 100  # coarsest levels up to this many free cells are inverted densely (no scipy call per cycle)
 SLOW_COARSE = 16_384  # a factorized coarse level larger than this is logged as a warning (a slower path)
+
+
+_WARNED: set[str] = set()
+
+
+def _warn_once(message: str, key: str) -> None:
+    """``message`` as a warning the first time per process for ``key`` (a rescaled solve builds a hierarchy per
+    sub-domain: one line, not hundreds), at DEBUG after that."""
+    (log.debug if key in _WARNED else log.warning)(message)
+    _WARNED.add(key)
 
 
 class MultigridPreconditioner:
@@ -872,15 +908,18 @@ class MultigridPreconditioner:
         while self.levels[-1].free.size > coarsest and min(self.levels[-1].free.shape) > 2:
             lv = self.levels[-1]
             n_free = int(lv.free.sum())
-            if n_free <= COARSE_DIRECT_MAX and _split_blocks(lv.cx, lv.cy, lv.free, lv.active) > SPLIT_FRACTION * max(n_free // 4, 1):
+            if _split_blocks(lv.cx, lv.cy, lv.free, lv.active) > SPLIT_FRACTION * max(n_free // 4, 1):
                 self.stopped_at_split = True  # geometric coarsening would join separate corridors: solve here
                 break
             self.levels.append(_coarsen(lv))
         self._coarse_inverse()
         if self.stopped_at_split and self._coarse_cells.size > SLOW_COARSE:
-            log.warning("multigrid: coarsening stopped at a %dx%d level (%d free cells) because coarser cells would "
-                        "merge regions separated by walls; that level is factorized by sparse LU (slower than "
-                        "multigrid, memory grows with it)", *self.levels[-1].free.shape, self._coarse_cells.size)
+            how = ("factorized by sparse LU (memory grows with it)" if self._coarse_amg is None else
+                   "corrected by algebraic multigrid (pyamg smoothed aggregation, whose setup is slower than the "
+                   "geometric levels)")
+            _warn_once(f"multigrid: coarsening stopped at a {self.levels[-1].free.shape[1]}x{self.levels[-1].free.shape[0]} "
+                       f"level ({self._coarse_cells.size} free cells) because coarser cells would merge regions "
+                       f"separated by walls thinner than its cells; that level is {how}", how)
         self._r = [np.zeros(lv.diag.shape) for lv in self.levels]
         self._f = [None] + [np.empty(lv.diag.shape) for lv in self.levels[1:]]  # read on free cells only, after the restriction writes them
         self._e = [np.zeros(lv.diag.shape) for lv in self.levels]
@@ -890,7 +929,10 @@ class MultigridPreconditioner:
         ny, nx = lv.diag.shape
         cells = np.flatnonzero(lv.free.ravel())
         self._coarse_cells = cells
-        self._coarse_lu = None
+        self._coarse_lu = self._coarse_amg = None
+        if cells.size > COARSE_DIRECT_MAX:  # stopped at a split of a large level: one AMG cycle, not a factorization
+            self._coarse_amg = _algebraic_cycle(lv, cells)
+            return
         if cells.size > DENSE_COARSE_MAX:  # sparse LU: 0.5-1 ms, against 1.5-6.5 ms for the dense inverse of the
             # 130-233-cell coarsest levels of the 980^2 maze's bands (a solve costs 10-16 us a cycle either way)
             self._coarse_lu = _sparse_level_lu(lv, cells)
@@ -913,8 +955,12 @@ class MultigridPreconditioner:
         if k == len(self.levels) - 1:
             e.fill(0.0)
             rhs = f.ravel()[self._coarse_cells]
-            e.ravel()[self._coarse_cells] = self._coarse_lu.solve(rhs) if self._coarse_lu is not None \
-                else self._coarse_pinv @ rhs
+            if self._coarse_amg is not None:
+                e.ravel()[self._coarse_cells] = self._coarse_amg.matvec(rhs)
+            elif self._coarse_lu is not None:
+                e.ravel()[self._coarse_cells] = self._coarse_lu.solve(rhs)
+            else:
+                e.ravel()[self._coarse_cells] = self._coarse_pinv @ rhs
             return e
         sweep, residual, _, prolong, cx, cy, sweep2 = lv.kernels
         parts = lv.parts
@@ -1017,6 +1063,10 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
         rz_new = _dot(r, z, *runs)
         _advance(x, p, z, alpha, rz_new / rz, *runs)
         rz = rz_new
+    if res > tol:  # max_iter reached: a field that is not the solution is an error, not a result
+        raise FieldError(f"multigrid: no convergence on the {b.shape[1]}x{b.shape[0]} grid ({lv.cells} free cells) after "
+                         f"{it} CG iterations: relative residual {res:.1e} above the tolerance {tol:g} (solver.tol); "
+                         "backend: direct solves grids up to a few 100 000 cells exactly")
     mg.residual(x, b, q)
     true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
     np.copyto(x, u0, where=~free)  # the fixed values, in place (x is 0 there until now: the kernels read it)

@@ -280,8 +280,11 @@ class Workspace:
             if self.inside_obstacle(p)[0] or self.blocked[self.cell_of(p)]:
                 raise FieldError.at(self.source, ("workspace", name), f"{name} {p.tolist()} is inside an obstacle"
                                     + self._which_obstacle(p))
+        labels = self.components()
+        if (labels == labels[self.cell_of(self.target)]).sum() == 1:
+            raise FieldError.at(self.source, ("workspace", "target"), f"target {self.target.tolist()} is enclosed: "
+                                "its grid cell has no free 4-neighbour, so no field can lead to it")
         if self.start is not None:
-            labels = self.components()
             ls, lt = labels[self.cell_of(self.start)], labels[self.cell_of(self.target)]
             if ls != lt:
                 raise FieldError.at(self.source, ("workspace", "start"), f"start {self.start.tolist()} and target {self.target.tolist()} "

@@ -59,6 +59,7 @@ def test_a_large_factorized_coarse_level_is_logged_as_a_slower_path(caplog, monk
         mg = multigrid.MultigridPreconditioner(problem)
     assert mg.stopped_at_split and mg._coarse_cells.size <= multigrid.SLOW_COARSE and not caplog.records
     monkeypatch.setattr(multigrid, "SLOW_COARSE", 100)
+    monkeypatch.setattr(multigrid, "_WARNED", set())  # warned once per process: another test may have been first
     with caplog.at_level(logging.WARNING, logger="cosim.fields.multigrid"):
         multigrid.MultigridPreconditioner(problem)
     (rec,) = caplog.records

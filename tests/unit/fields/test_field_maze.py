@@ -189,3 +189,71 @@ def test_passages_narrower_than_three_cells_are_warned_about(tmp_path, caplog, c
     starts = np.column_stack([field.workspace.x[cells[:, 1]], field.workspace.y[cells[:, 0]]])
     ends = np.array([p[-1] for p in gradient_paths(field, starts)])
     assert np.all(np.linalg.norm(ends - field.target, axis=1) <= 2.0)
+
+
+def _thin_walled(tmp_path, rooms, corridor, wall, name="thin"):
+    """A maze of many rooms at one pixel a cell (walls thinner than a coarse level's cells), start and
+    target in opposite corners."""
+    from cosim.fields.mazes import maze_occupancy
+
+    occ = maze_occupancy(rooms, corridor, wall, seed=4)
+    n = occ.shape[0]
+    np.save(tmp_path / f"{name}.npy", occ)
+    c = wall + 0.5
+    return Workspace(WorkspaceSpec(extent=[0, n, 0, n], resolution=1.0, start=[n - c, n - c], target=[c, c],
+                                   target_direction=(0, 1),
+                                   map={"file": str(tmp_path / f"{name}.npy"), "extent": [0, n, 0, n], "kind": "occupancy"}),
+                     source=name)
+
+
+@pytest.mark.parametrize("method", ["neumann", "oriented"])
+def test_walls_thinner_than_the_coarse_cells_keep_multigrid_convergent(tmp_path, caplog, method):
+    """A 601^2 maze of 200 x 200 rooms (2-cell corridors, 1-cell walls): 2 x 2 coarsening merges corridors
+    on a level of over 65 536 free cells, too large to factorize; that level is corrected by one
+    smoothed-aggregation cycle instead.  Before, coarsening went on through the walls and eq 1 / eq 3 stopped
+    at 200 iterations with residual 3e-4 (silently); now 22 iterations, the direct solve's field."""
+    import logging
+
+    from cosim.fields import multigrid
+
+    ws = _thin_walled(tmp_path, 200, 2, 1)
+    multigrid._WARNED.clear()
+    with caplog.at_level(logging.WARNING, logger="cosim.fields.multigrid"):
+        mg = solve(ws, SolverSpec(method=method, backend="multigrid"))
+    assert mg.info.residual <= 1e-8 and mg.info.iterations <= 30  # measured 22
+    assert any("algebraic multigrid" in r.getMessage() and "merge regions" in r.getMessage() for r in caplog.records)
+    lu = solve(ws, SolverSpec(method=method, backend="direct"))
+    free = ~mg.problem.fixed
+    assert np.abs(mg.V[free] - lu.V[free]).max() < 1e-6  # tol 1e-8 on a field of range 1
+
+
+def test_geometric_levels_above_an_algebraic_coarse_correction(tmp_path, monkeypatch):
+    """4-cell corridors, 2-cell walls: the two finest levels coarsen cleanly, the third would merge corridors.
+    With the factorization limit below that level's size it gets the AMG correction under two geometric
+    levels: bounded iterations and the same field as with the factorized level."""
+    from cosim.fields import multigrid
+    from cosim.fields.multigrid import MultigridPreconditioner, solve_multigrid
+
+    ws = _thin_walled(tmp_path, 40, 4, 2)
+    problem = build_problem(ws, SolverSpec(method="neumann"))
+    ref, ref_info = solve_multigrid(problem, tol=1e-10)
+    assert MultigridPreconditioner(problem)._coarse_amg is None  # factorized at the split (measured 3 600 cells)
+    monkeypatch.setattr(multigrid, "COARSE_DIRECT_MAX", 2000)
+    pre = MultigridPreconditioner(problem)
+    assert pre.stopped_at_split and len(pre.levels) == 3 and pre._coarse_amg is not None
+    u, info = solve_multigrid(problem, tol=1e-10)
+    assert info.iterations <= 25  # measured 19 (one AMG cycle, not an exact coarse solve: 10)
+    assert np.abs(u - ref).max() < 1e-8
+    monkeypatch.setattr(multigrid, "SPLIT_FRACTION", np.inf)  # what it replaces: coarsening through the walls
+    assert solve_multigrid(problem, tol=1e-10, max_iter=500)[1].iterations > 100  # measured 281
+
+
+def test_no_convergence_is_an_error(studies):
+    """A solve that stops at max_iter above its tolerance raises, naming the grid and the residual."""
+    from cosim.fields import FieldError
+    from cosim.fields.multigrid import solve_multigrid
+
+    problem = build_problem(maze(studies), SolverSpec(method="neumann"))
+    with pytest.raises(FieldError, match=r"no convergence on the 98x98 grid .* after 2 CG iterations: relative residual"):
+        solve_multigrid(problem, tol=1e-14, max_iter=2)
+    solve_multigrid(problem, tol=1e-8, max_iter=40)  # the same solve, with room to converge

@@ -63,6 +63,9 @@ def test_yaml_file_loads_and_names_keys_on_error(tmp_path):
     (dict(target=[5, -0.5]), r"target \[5.0, -0.5\] is outside the domain"),
     (dict(obstacles=[{"type": "rectangle", "min": [4, 0], "max": [5, 10]}]), "disconnected free regions"),
     (dict(obstacles=[{"type": "rectangle", "min": [0, 0], "max": [10, 10]}]), "no free space"),
+    (dict(target=[5.05, 5.05], obstacles=[{"type": "rectangle", "min": [x - 0.04, y - 0.04], "max": [x + 0.04, y + 0.04]}
+                                          for x, y in ((4.95, 5.05), (5.15, 5.05), (5.05, 4.95), (5.05, 5.15))]),
+     r"target \[5.05, 5.05\] is enclosed"),  # its four neighbours blocked (a random map's corner cell, found by a probe)
     (dict(extent=[0, -1, 0, 10]), "xmax > xmin"),
 ])
 def test_bad_workspaces_raise_clear_errors(kw, pattern):
