@@ -4,7 +4,9 @@ and scipy's sparse LU, on the same assembled problems in the same run, to relati
 Problems (all generated deterministically):
 - open: a square with 14 circles (the original benchmark map);
 - cluttered: 120 obstacles of every shape (rectangles, circles, polygons, segments);
-- maze: studies/fields/maze.png (12 x 12 rooms) at resolution 49 / n.
+- maze: studies/fields/maze.png (12 x 12 rooms) at resolution 49 / n;
+- thin: a maze of (n - 1) / 3 rooms a side at one cell a pixel (2-cell corridors, 1-cell walls: thinner than
+  the coarse cells, where geometric coarsening would merge corridors), eq 1.
 Dirichlet fields are solved for log U by the rescaled solve (guidance in every free cell); the
 baselines solve for U to 1e-8 and leave the cells below their resolved level flat (counted).
 Also: the 50x50 Dirichlet grid, real-time replanning (a target move and a new obstacle on 50x50 and
@@ -83,9 +85,26 @@ def clutter(seed: int = 7, count: int = 120) -> list[dict]:
     return out
 
 
+def thin_map(n: int) -> pathlib.Path:
+    """The occupancy file of the thin-walled maze with n x n pixels (written once per process)."""
+    from cosim.fields.mazes import maze_occupancy
+
+    path = pathlib.Path(tempfile.gettempdir()) / f"hpf-cosim-bench-thin-{n}-{os.getpid()}.npy"
+    if not path.exists():
+        occ = np.ones((n, n))
+        m = maze_occupancy((n - 1) // 3, 2, 1, seed=4)
+        occ[:m.shape[0], :m.shape[1]] = m
+        np.save(path, occ)
+    return path
+
+
 def workspace_spec(kind: str, n: int) -> dict:
-    """The workspace section of the benchmark map ``kind`` (maze, cluttered, open) at n x n cells."""
-    if kind == "maze":
+    """The workspace section of the benchmark map ``kind`` (maze, cluttered, open, thin) at n x n cells."""
+    if kind == "thin":
+        rooms = (n - 1) // 3  # start in the last room (image rows and columns 3 rooms - 2 ..), target in the first
+        spec = dict(extent=[0, n, 0, n], resolution=1.0, start=[3 * rooms - 1.5, n - 3 * rooms + 1.5], target=[1.5, n - 1.5],
+                    map={"file": str(thin_map(n)), "extent": [0, n, 0, n], "kind": "occupancy"})
+    elif kind == "maze":
         spec = dict(extent=[0, 49, 0, 49], resolution=49.0 / n, start=[46.5, 46.5], target=[2.5, 2.5],
                     map={"file": str(ROOT / "studies/fields/maze.png"), "extent": [0, 49, 0, 49], "kind": "occupancy"})
     elif kind == "cluttered":
@@ -330,6 +349,7 @@ def main() -> None:
     case("maze", maze_n, "neumann", reps, lines)
     case("cluttered", clutter_n, "dirichlet", min(reps, 2), lines, memory=True)  # best of 2 (the first touches fresh memory)
     case("open", 128 if args.smoke else 1024, "dirichlet", reps, lines)
+    case("thin", 130 if args.smoke else 1024, "neumann", min(reps, 2), lines)  # the AMG-corrected coarse level
 
     # the paper's 50x50 figure (FPGA: 100 us): ours, best of many, beside spsolve on the same system
     ws = workspace("open", 50)
