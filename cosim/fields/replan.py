@@ -43,19 +43,30 @@ class Replanner:
         self.index[self.cells] = np.arange(self.cells.size)
         self.dense = self.cells.size <= DENSE_MAX if dense is None else dense
         if self.dense:
-            self.G = scipy.linalg.cho_solve(scipy.linalg.cho_factor(a.toarray()), np.eye(self.cells.size))
+            g = scipy.linalg.cho_solve(scipy.linalg.cho_factor(a.toarray()), np.eye(self.cells.size))
+            self.G = 0.5 * (g + g.T)  # symmetric to the last bit, so a row is the column: contiguous rows gather
+            # faster than columns of the row-major matrix (the 50x50 obstacle update 68 -> 58 us, best of 2000)
         else:
             self.lu = spl.splu(a.tocsc())
-        self._is_removed = np.zeros(self.cells.size, bool)  # every cell blocked since the factorization
-        self.reset()  # removed: the cells (indices into cells) of the low-rank update; _gk = G[:, removed],
-        # _gkk_inv = G[removed, removed]^-1 (SPD, small)
+        n = self.cells.size
+        self._is_removed = np.zeros(n + 1, bool)  # every cell blocked since the factorization; entry n (off the
+        # grid or blocked from the start) stays True
+        self._is_removed[n] = True
+        rows, cols = np.divmod(self.cells, ws.nx)
+        i, j = rows[:, None] + _DI, cols[:, None] + _DJ  # the four neighbours of every open cell
+        inside = (i >= 0) & (i < ws.ny) & (j >= 0) & (j < ws.nx)
+        nbr = np.where(inside, self.index[np.where(inside, i * ws.nx + j, 0)], n)
+        self._nbr = np.where(nbr >= 0, nbr, n)  # their indices into cells, n where there is none (one gather per
+        # obstacle instead of ten array operations: the 50x50 update's rim 16 -> 5 us, the update 58 -> 48 us)
+        self.reset()  # removed: the cells (indices into cells) of the low-rank update; _gk = G[removed, :] (G is
+        # symmetric: the columns K as rows), _gkk_inv = G[removed, removed]^-1 (SPD, small)
         self.target = self._cell(ws.target, "target")
 
     def reset(self) -> None:
         """Forget the obstacles added since the factorization."""
         self.removed = np.zeros(0, np.int64)
-        self._is_removed[:] = False
-        self._gk = np.zeros((self.cells.size, 0))
+        self._is_removed[:-1] = False
+        self._gk = np.zeros((0, self.cells.size))
         self._gkk_inv = np.zeros((0, 0))
 
     def _cell(self, point, name: str) -> int:
@@ -66,18 +77,19 @@ class Replanner:
         return k
 
     def _columns(self, ks: np.ndarray) -> np.ndarray:
+        """G[:, ks] as rows (ks.size, cells): G is symmetric."""
         if self.dense:
-            return self.G[:, ks]
+            return self.G[ks]
         rhs = np.zeros((self.cells.size, ks.size))
         rhs[ks, np.arange(ks.size)] = 1.0
-        return self.lu.solve(rhs)
+        return self.lu.solve(rhs).T
 
     def _field(self) -> np.ndarray:
         t = self.target
-        x = self.G[:, t].copy() if self.dense else self._columns(np.array([t]))[:, 0]
+        x = self.G[t].copy() if self.dense else self._columns(np.array([t]))[0]
         if self.removed.size:
-            x -= self._gk @ (self._gkk_inv @ x[self.removed])
-            x[self._is_removed] = 0.0
+            x -= (self._gkk_inv @ x[self.removed]) @ self._gk
+            x[self._is_removed[:-1]] = 0.0
         u = np.zeros(self.ws.ny * self.ws.nx)
         u[self.cells] = x / x[t]
         return u.reshape(self.ws.ny, self.ws.nx)
@@ -99,13 +111,8 @@ class Replanner:
             raise FieldError(f"{self.ws.source}: the new obstacle covers the target")
         if new.size:
             self._is_removed[new] = True
-            rows, cols = np.divmod(self.cells[new], self.ws.nx)
-            i, j = rows[:, None] + _DI, cols[:, None] + _DJ  # the four neighbours
-            inside = (i >= 0) & (i < self.ws.ny) & (j >= 0) & (j < self.ws.nx)
-            k = np.where(inside, self.index[np.where(inside, i * self.ws.nx + j, 0)], -1)
-            edge = ((k >= 0) & ~self._is_removed[np.maximum(k, 0)]).any(axis=1)
-            new = new[edge]
+            new = new[(~self._is_removed[self._nbr[new]]).any(axis=1)]  # next to a still open cell
             self.removed = np.concatenate([self.removed, new])
-            self._gk = np.concatenate([self._gk, self._columns(new)], axis=1)
-            self._gkk_inv = np.linalg.inv(self._gk[self.removed])
+            self._gk = np.concatenate([self._gk, self._columns(new)])
+            self._gkk_inv = np.linalg.inv(self._gk[:, self.removed])
         return self._field()

@@ -30,7 +30,7 @@ def test_target_moves_and_new_obstacles_match_a_fresh_solve(n, dense):
     assert np.abs(u - fresh_u(n, (0.3, 0.75))).max() < 1e-13  # measured 5.6e-16
     disc = Circle(type="circle", center=(0.5, 0.3), radius=0.06)
     u = rp.add_obstacle(disc)
-    assert 0 < rp.removed.size < rp._is_removed.sum()  # only the disc's rim enters the low-rank update
+    assert 0 < rp.removed.size < rp._is_removed[:-1].sum()  # only the disc's rim enters the low-rank update
     assert np.abs(u - fresh_u(n, (0.3, 0.75), [disc])).max() < 1e-13
     # a second obstacle overlapping the first and one that cuts off a corner (U = 0 there, as a fresh
     # solve fixes cells that cannot reach the target)
