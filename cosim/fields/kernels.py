@@ -22,9 +22,10 @@ _ready = False
 
 
 def _dispatchers() -> list:
-    from . import block, multigrid, rescaled
+    from . import block, multigrid, replan, rescaled
 
     out = [block._spline_gradient, rescaled._steps, rescaled._components, rescaled._interface, rescaled._unknown,
+           replan._rim, replan._append_rows, replan._factor, replan._field_kernel,
            multigrid._split_blocks, multigrid._coarsen_faces, multigrid._coarse_masks, multigrid._level_arrays,
            multigrid._interpolation_weights, multigrid._free_runs, multigrid._regular_masks, multigrid._regular_coarse,
            multigrid._all_equal]
@@ -93,5 +94,8 @@ def ensure_compiled(notify: Callable[[str], None] | None = None) -> float:
     from .block import _spline_gradient  # the guidance spline's gradient (gradient paths, plots)
 
     _spline_gradient(np.zeros((8, 8)), 0.0, 0.0, 1.0, 1.0, np.full((1, 2), 4.0), np.empty((1, 2)))
+    from .replan import warm_up
+
+    warm_up()  # the replanner's update and field (cosim.fields.Replanner)
     _ready = True
     return time.perf_counter() - t0

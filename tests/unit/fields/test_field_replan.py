@@ -54,3 +54,17 @@ def test_replanner_bad_targets_and_obstacles_are_clear_errors():
         rp.move_target((0.2, 0.8))  # inside the added obstacle
     with pytest.raises(FieldError, match="covers the target"):
         rp.add_obstacle(Circle(type="circle", center=(0.8, 0.8), radius=0.05))
+
+
+@pytest.mark.parametrize("dense", [True, False])
+def test_a_rim_beyond_the_first_buffers_grows_them(dense):
+    """More than 64 rim cells (the update's first buffer rows) over two obstacles: the buffers grow and keep
+    the first obstacle's rows; the field is still the fresh solve's."""
+    rp = Replanner(workspace(50), dense=dense)
+    first = Circle(type="circle", center=(0.25, 0.75), radius=0.15)
+    second = Rectangle(type="rectangle", min=(0.3, 0.05), max=(0.9, 0.12))
+    rp.add_obstacle(first)
+    assert 30 < rp.removed.size <= 64  # measured 40
+    u = rp.add_obstacle(second)
+    assert rp.removed.size > 64 and rp._rows.shape[0] >= rp.removed.size
+    assert np.abs(u - fresh_u(50, (0.8, 0.8), [first, second])).max() < 1e-13
