@@ -42,25 +42,32 @@ def _occupancy(seed: int, n: int, density: float, blobs: bool) -> np.ndarray:
     return (rng.random((n, n)) < density).astype(float)
 
 
-def _solve_or_clear_error(ws: Workspace, spec: SolverSpec):
-    try:
-        return solve(ws, spec)
-    except FieldError as exc:  # only the workspace errors a random map can earn
-        assert "is enclosed" in str(exc) or "share one grid cell" in str(exc), str(exc)
+MAPS = (st.integers(0, 2**31 - 1), st.integers(16, 72), st.floats(0.0, 0.42), st.booleans())  # seed, side, density, caves
+
+
+def _solved(tmp_path_factory, seed, n, density, blobs, spec: SolverSpec, **limits):
+    """The solution on the random map (``limits``: multigrid constants patched for the solve), or None when
+    the map has too little free space or earns one of the workspace errors a random map can earn."""
+    occ = _occupancy(seed, n, density, blobs)
+    if (occ == 0).sum() < 3:
         return None
+    ws = _workspace(tmp_path_factory.mktemp("m"), occ, np.random.default_rng(seed), start=spec.method != "dirichlet")
+    with mock.patch.object(multigrid, "COARSE_DIRECT_MAX", 32), \
+            mock.patch.object(solvers, "PIECE_DIRECT", limits.get("piece_direct", solvers.PIECE_DIRECT)):
+        try:
+            return solve(ws, spec)
+        except FieldError as exc:
+            assert "is enclosed" in str(exc) or "share one grid cell" in str(exc), str(exc)
+            return None
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(16, 72), st.floats(0.0, 0.42), st.booleans())
+@given(*MAPS)
 def test_dirichlet_guidance_everywhere_on_random_maps(tmp_path_factory, seed, n, density, blobs):
-    occ = _occupancy(seed, n, density, blobs)
-    if (occ == 0).sum() < 2:
-        return
-    ws = _workspace(tmp_path_factory.mktemp("m"), occ, np.random.default_rng(seed), start=False)
-    with mock.patch.object(multigrid, "COARSE_DIRECT_MAX", 32), mock.patch.object(solvers, "PIECE_DIRECT", 16):
-        sol = _solve_or_clear_error(ws, SolverSpec(backend="multigrid"))
+    sol = _solved(tmp_path_factory, seed, n, density, blobs, SolverSpec(backend="multigrid"), piece_direct=16)
     if sol is None:
         return
+    ws = sol.workspace
     free = ~sol.problem.fixed
     assert np.isfinite(sol.log_u[free]).all()
     level = np.where(free, sol.log_u, -np.inf)
@@ -74,16 +81,12 @@ def test_dirichlet_guidance_everywhere_on_random_maps(tmp_path_factory, seed, n,
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(16, 72), st.floats(0.0, 0.42), st.booleans())
+@given(*MAPS)
 def test_eq1_converges_on_random_maps(tmp_path_factory, seed, n, density, blobs):
-    occ = _occupancy(seed, n, density, blobs)
-    if (occ == 0).sum() < 3:
-        return
-    ws = _workspace(tmp_path_factory.mktemp("m"), occ, np.random.default_rng(seed), start=True)
-    with mock.patch.object(multigrid, "COARSE_DIRECT_MAX", 32):
-        sol = _solve_or_clear_error(ws, SolverSpec(method="neumann", backend="multigrid"))
+    sol = _solved(tmp_path_factory, seed, n, density, blobs, SolverSpec(method="neumann", backend="multigrid"))
     if sol is None:
         return
+    ws = sol.workspace
     assert sol.info.residual <= 1e-8 and sol.info.iterations <= 40
     ref = solve(ws, SolverSpec(method="neumann", backend="direct"))
     free = ~sol.problem.fixed
