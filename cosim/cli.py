@@ -91,7 +91,12 @@ def _silence_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    command_line = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
+    if command_line and argv[:1] == ["build-fmus"]:  # deterministic builds: one BLAS kernel on every machine
+        from cosim.export.build_command import reexec_with_reference_blas
+
+        reexec_with_reference_blas(argv)
     if not argv or argv[0] not in COMMANDS:
         parser = _parser()
         if argv and not argv[0].startswith("-"):

@@ -10,7 +10,7 @@ empty or carry the marker of :mod:`cosim.outdir` (``--force`` claims another fol
 .fmu files are removed only when the previous manifest lists them (nothing else is ever
 deleted), and ``<out>/manifest.json`` records the SHA-256 of each
 FMU's modelDescription.xml and sources, so a rebuild that changes an FMU shows
-in ``git diff``. The .fmu files themselves are build products (not committed). The command re-runs
+in ``git diff``. The .fmu files themselves are build products (not committed). The command line re-runs
 itself with OpenBLAS's reference kernel (:data:`REFERENCE_BLAS`), so the hashes do not depend on the CPU.
 """
 
@@ -38,9 +38,10 @@ from cosim.model import Model
 from cosim.outdir import OutputError, claim_folder, write_file_atomic
 from cosim.progress import bar as progress_bar
 
-# Grid fields embed a sparse-LU solution whose last bits depend on the BLAS kernel OpenBLAS picks for the CPU
-# (Haswell, SkylakeX and Sandybridge kernels give three different 7.10 fields; Zen gives Haswell's): builds
-# run with this one (AVX2, on every x86-64 CPU since 2013), so the manifest's hashes do not depend on the machine.
+# Grid fields embed a sparse-LU solution whose last bits depend on the BLAS kernel OpenBLAS picks for the CPU, or
+# is told by OPENBLAS_CORETYPE (Haswell, SkylakeX and Sandybridge kernels give three different 7.10 fields; Zen gives
+# Haswell's): builds run with this one (AVX2, on every x86-64 CPU since 2013), so the manifest's hashes do not
+# depend on the machine.
 REFERENCE_BLAS = {"OPENBLAS_CORETYPE": "Haswell"}
 FLAVOURS = {"fmi3_me": export_fmi3_me, "fmi3_cs": export_fmi3_cs, "fmi2_cs": export_fmi2_cs}
 CS_FLAVOURS = ("fmi3_cs", "fmi2_cs")  # the ones taking rk4_step and a noise sample table
@@ -146,9 +147,15 @@ def build_all(out: Path, studies: Path, log: Callable[[str], None] | None = None
     return manifest, failures
 
 
+def reexec_with_reference_blas(argv: list[str]) -> None:
+    """Replace this process by ``python -m cosim *argv`` with :data:`REFERENCE_BLAS` set, unless it is set: OpenBLAS
+    chooses its kernel when it loads, so only a new process can change it.  Called by the command line only (an
+    in-process ``cosim.cli.main([...])`` builds with the kernel it has)."""
+    if any(os.environ.get(k) != v for k, v in REFERENCE_BLAS.items()):
+        os.execve(sys.executable, [sys.executable, "-m", "cosim", *argv], {**os.environ, **REFERENCE_BLAS})
+
+
 def run(args: argparse.Namespace) -> int:
-    if any(os.environ.get(k) != v for k, v in REFERENCE_BLAS.items()):  # the kernel is chosen when OpenBLAS loads:
-        os.execve(sys.executable, [sys.executable, "-m", "cosim", *sys.argv[1:]], {**os.environ, **REFERENCE_BLAS})
     if not args.studies.is_dir():
         print(f"error: --studies {args.studies}: no such folder (the studies whose loops are built)", file=sys.stderr)
         return 2
