@@ -1,4 +1,4 @@
-"""Inside cosim.heap.kept_heap a freed large array's pages serve the next one (no new page faults);
+"""Inside cosim.heap.kept_heap a freed large array's pages serve the next one (no new resident pages);
 outside, glibc maps every array over 32 MB afresh, and the block returns the memory when it ends.
 
 Each measurement runs in a fresh interpreter: what malloc does with a large request depends on the
@@ -26,23 +26,24 @@ from cosim.hugepages import no_huge_pages
 
 SIZE = {SIZE}
 
+def resident():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize()
+
 def second():
-    # minor page faults while a second array of SIZE bytes is filled after a first was filled and
-    # freed (4 KB pages: numpy's huge-page advice off, as in a field solve)
+    # pages brought in while a second array of SIZE bytes is filled after a first was filled and freed
+    # (4 KB pages: numpy's huge-page advice off, as in a field solve), counted as the growth of the resident
+    # set, which does not depend on the kernel's minor-fault accounting (ru_minflt)
     with no_huge_pages():
         a = np.empty(SIZE // 8)
         a.fill(1.0)
         del a
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        before = resident()
         b = np.empty(SIZE // 8)
         b.fill(2.0)
-        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+        grown = resident() - before
         del b
-    return faults
-
-def resident():
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * resource.getpagesize()
+    return grown // resource.getpagesize()
 
 out = {{"libc": heap._libc() is not None, "enabled": heap.enabled()}}
 scenario = sys.argv[1]
@@ -86,7 +87,7 @@ def kept() -> dict:
     return probe("kept")
 
 
-def test_outside_every_page_of_a_new_large_array_faults_in(kept):
+def test_outside_every_page_of_a_new_large_array_is_brought_in(kept):
     assert kept["outside"] > 0.9 * PAGES
 
 
