@@ -611,7 +611,7 @@ class _Level:
     diag: np.ndarray  # 0 on fixed cells
     inv_diag: np.ndarray  # 0 on fixed cells
     free: np.ndarray  # uint8
-    ground: np.ndarray  # conductance to zero of fixed fine cells the level does not resolve
+    ground: np.ndarray  # conductance to zero of fixed fine cells the level does not resolve (1x1 on the finest: none)
     active: np.ndarray  # bool: free or Dirichlet-coupled (interpolation uses only these)
     inv_w: np.ndarray  # renormalization of the interpolation from the next coarser level
     links: np.ndarray  # uint8: coarse neighbours the interpolation from the next level uses
@@ -748,7 +748,7 @@ def _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine):  #
     for i in range(ny):
         for j in range(nx):
             faces = cx[i, j] + cx[i, j + 1] + cy[i, j] + cy[i + 1, j]
-            d = faces + ground[i, j]
+            d = faces if fine else faces + ground[i, j]  # the finest level has no ground (a 1x1 placeholder)
             is_free = (not fixed[i, j]) and d > 0
             free[i, j] = is_free
             diag[i, j] = d if is_free else 0.0
@@ -899,7 +899,7 @@ class MultigridPreconditioner:
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
-        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros(problem.shape))]
+        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros((1, 1)))]  # no ground on the finest
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
         if inner_x.size and inner_y.size and _all_equal(inner_x) and _all_equal(inner_y):
             self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
@@ -1017,8 +1017,18 @@ class SolveInfo:
     solves: int = 1  # linear solves behind ``iterations`` (rescaled sub-domain solves)
 
 
+def _fixed_values(problem: GridProblem) -> np.ndarray:
+    """The fixed values with 0 on the other cells: ``problem.values`` itself where it is 0 there already (the
+    problems the solvers build), else a copy (:meth:`GridProblem.initial`); one grid array fewer to fault in."""
+    v = problem.values
+    if v.dtype == np.float64 and v.flags.c_contiguous and not np.any(v, where=~problem.fixed):
+        return v
+    return problem.initial()
+
+
 def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> np.ndarray:
-    """b of ``A_ff u_f = b``: couplings of free cells to fixed values (``u0``) and to the edge ghosts."""
+    """b of ``A_ff u_f = b``: couplings of free cells to fixed values (``u0``, 0 on the other cells) and to
+    the edge ghosts."""
     b = np.zeros(u0.shape)
     mg.residual(u0, 0.0, b)  # the stencil reads fixed neighbours' values
     g = problem.edge_values()
@@ -1030,9 +1040,14 @@ def _load(problem: GridProblem, mg: MultigridPreconditioner, u0: np.ndarray) -> 
     return b
 
 
+TRUE_SLACK = 10.0  # CG restarts from its iterate when the recomputed residual is above this many times the tolerance
+MAX_RESTARTS = 3
+
+
 def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | None = None,
-                    max_iter: int = 200) -> tuple[np.ndarray, SolveInfo]:
-    """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``)."""
+                    max_iter: int = 200, overwrite_x0: bool = False) -> tuple[np.ndarray, SolveInfo]:
+    """Solve ``problem`` to relative residual ``tol`` by GMG-preconditioned CG (warm start ``x0``; with
+    ``overwrite_x0`` a float64 C-contiguous ``x0`` becomes the solution, so no grid array is copied)."""
     t0 = time.perf_counter()
     mg = MultigridPreconditioner(problem)
     lv = mg.levels[0]
@@ -1040,34 +1055,54 @@ def solve_multigrid(problem: GridProblem, tol: float = 1e-8, x0: np.ndarray | No
     runs = (lv.ptr, lv.runs, lv.parts)
     _step, _dot, _advance = _STEP[k], _DOT[k], _ADVANCE[k]
     free = lv.free.view(np.bool_)
-    u0 = problem.initial()
+    u0 = _fixed_values(problem)
     b = _load(problem, mg, u0)
     b_norm = float(np.sqrt(_dot(b, b, *runs))) or 1.0
-    x = np.where(free, x0, 0.0) if x0 is not None else np.zeros(b.shape)
-    r = np.zeros(b.shape)
-    mg.residual(x, b, r)  # every vector is 0 on fixed cells: the kernels visit only free ones
-    z = mg.apply(r)
-    p = z.copy()
+    if x0 is None:
+        x = np.zeros(b.shape)
+    elif overwrite_x0 and x0.dtype == np.float64 and x0.flags.c_contiguous and x0.shape == b.shape:
+        x = x0
+        np.copyto(x, 0.0, where=~free)  # 0 off the free cells, in place
+    else:
+        x = np.where(free, x0, 0.0)
+    r, p = np.zeros(b.shape), None
     q = mg.fine_residual_buffer  # dead while a V-cycle runs, so the two share it (one grid array less to touch)
-    rz = _dot(r, z, *runs)
-    res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
-    it = 0
-    while res > tol and it < max_iter:
-        alpha = -rz / mg.residual(p, 0.0, q)  # q = -A p, and p q
-        res = float(np.sqrt(_step(r, q, alpha, *runs))) / b_norm
-        it += 1
-        if res <= tol:
-            x += alpha * p  # the last step's iterate update (p is 0 on fixed cells, as x is)
-            break
+    it = restarts = 0
+    while True:
+        mg.residual(x, b, r)  # every vector is 0 on fixed cells: the kernels visit only free ones
         z = mg.apply(r)
-        rz_new = _dot(r, z, *runs)
-        _advance(x, p, z, alpha, rz_new / rz, *runs)
-        rz = rz_new
-    if res > tol:  # max_iter reached: a field that is not the solution is an error, not a result
-        raise FieldError(f"multigrid: no convergence on the {b.shape[1]}x{b.shape[0]} grid ({lv.cells} free cells) after "
-                         f"{it} CG iterations: relative residual {res:.1e} above the tolerance {tol:g} (solver.tol); "
-                         "backend: direct solves grids up to a few 100 000 cells exactly")
-    mg.residual(x, b, q)
-    true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
-    np.copyto(x, u0, where=~free)  # the fixed values, in place (x is 0 there until now: the kernels read it)
+        if p is None:
+            p = z.copy()
+        else:
+            np.copyto(p, z)
+        rz = _dot(r, z, *runs)
+        res = float(np.sqrt(_dot(r, r, *runs))) / b_norm
+        while res > tol and it < max_iter:
+            alpha = -rz / mg.residual(p, 0.0, q)  # q = -A p, and p q
+            res = float(np.sqrt(_step(r, q, alpha, *runs))) / b_norm
+            it += 1
+            if res <= tol:
+                x += np.multiply(p, alpha, out=q)  # the last step's iterate update (p is 0 on fixed cells, as x is)
+                break
+            z = mg.apply(r)
+            rz_new = _dot(r, z, *runs)
+            _advance(x, p, z, alpha, rz_new / rz, *runs)
+            rz = rz_new
+        if res > tol:  # max_iter reached: a field that is not the solution is an error, not a result
+            raise FieldError(f"multigrid: no convergence on the {b.shape[1]}x{b.shape[0]} grid ({lv.cells} free cells) after "
+                             f"{it} CG iterations: relative residual {res:.1e} above the tolerance {tol:g} (solver.tol); "
+                             "backend: direct solves grids up to a few 100 000 cells exactly")
+        mg.residual(x, b, q)
+        true = float(np.sqrt(_dot(q, q, *runs))) / b_norm
+        if true <= TRUE_SLACK * tol or restarts == MAX_RESTARTS:
+            break
+        # the recursive residual drifted from the true one (roundoff from a start whose residual was far
+        # above ||b||, e.g. a poor initial guess): restart from x with the true residual
+        restarts += 1
+        log.debug("multigrid: true residual %.1e against the recursive %.1e: restart %d", true, res, restarts)
+    if true > TRUE_SLACK * tol:
+        raise FieldError(f"multigrid: on the {b.shape[1]}x{b.shape[0]} grid ({lv.cells} free cells) the relative residual "
+                         f"stays at {true:.1e}, above the tolerance {tol:g} (solver.tol), after {restarts} restarts "
+                         f"({it} CG iterations): the tolerance is below what double precision resolves on this problem")
+    np.copyto(x, problem.values, where=problem.fixed)  # the fixed values, in place (x is 0 there until now)
     return x, SolveInfo(it, true, time.perf_counter() - t0)

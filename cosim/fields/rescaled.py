@@ -249,7 +249,7 @@ def rescaled(values: np.ndarray, log_s: float) -> np.ndarray:
 
 
 def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, box: tuple[slice, slice],
-           depth: int, guess: np.ndarray) -> _Piece:
+           depth: int, guess: np.ndarray | None) -> _Piece:
     """The band of component ``k`` within ``depth`` steps of its interface, cropped, with Dirichlet data
     from ``log_u`` on the interface and 0 on the cut, and an initial guess from ``guess`` (log U)."""
     ny, nx = problem.shape
@@ -280,16 +280,19 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
              "top": rescaled(g["top"][cs], log_s) if rs.stop == ny else np.zeros(cs.stop - cs.start)}
     local = GridProblem(problem.cx[rs, cs.start:cs.stop + 1], problem.cy[rs.start:rs.stop + 1, cs], ~band,
                         values, np.zeros(band.shape, bool), ghost)
-    g0 = guess[rs, cs]
-    seeded = band & np.isfinite(g0)
     x0 = None
-    if seeded.any():
+    g0 = guess[rs, cs] if guess is not None else None
+    seeded = band & np.isfinite(g0) if g0 is not None else None
+    if seeded is not None and seeded.any():
         x0 = np.zeros(band.shape)
-        x0[seeded] = np.exp(g0[seeded] - log_s)
+        # at most 1, the largest datum (maximum principle): a guess left from a stage solved at a higher scale can be
+        # noise far above this band's data (next to a pocket solved exactly down to 1e-40), and a start whose
+        # residual is far above ||b|| costs CG its accuracy
+        x0[seeded] = np.exp(np.minimum(g0[seeded].astype(np.float64) - log_s, 0.0))
     return _Piece(local, (rs, cs), log_s, near_cut, dist, x0)
 
 
-def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int, guess: np.ndarray,
+def _split(problem: GridProblem, log_u: np.ndarray, todo: np.ndarray, depth: int, guess: np.ndarray | None,
            direct_cells: int) -> tuple[list[_Piece], tuple[np.ndarray, np.ndarray, np.ndarray] | None, int]:
     """The next stage: a band piece per sub-domain (4-connected component of ``todo``) larger than
     ``direct_cells``, the cells (rows, columns, labels) of the smaller ones (None if none), and how many
@@ -371,7 +374,9 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
     known = problem.fixed & (problem.values > 0)
     log_u[known] = np.log(problem.values[known])
     free = ~problem.fixed
-    guess = np.full(problem.shape, -np.inf)  # log U of resolved but unaccepted cells: the next initial guess
+    # log U of resolved but unaccepted cells: the next initial guess, allocated when the first stage has solved
+    # (not beside its multigrid) and in single precision (a guess to ~1e-4 relative, log U to 1e-7 is plenty)
+    guess = None
     n_free = int(free.sum())
     depth = max(MIN_DEPTH, int(FIRST_DEPTH * np.sqrt(n_free)))
     # steps from the data of the first stage: how deep it reaches sets the next band's depth
@@ -383,7 +388,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
         pieces = [_Piece(problem, (slice(None), slice(None)), 0.0, None, first)]
         batch = None
     else:  # a long maze: the first stage is a band around the data, as the later ones
-        pieces, batch, _ = _split(problem, log_u, free, depth, guess, direct_cells)
+        pieces, batch, _ = _split(problem, log_u, free, depth, None, direct_cells)
     stages = solves = iterations = 0
     worst = 0.0
     while pieces or batch is not None:
@@ -395,7 +400,8 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
             log_u[batch[0], batch[1]] = _solve_small(problem, log_u, *batch)  # todo cells: -inf before, and below the floor
             solves += 1
             iterations += 1
-        for pc in pieces:
+        for k in range(len(pieces)):
+            pc, pieces[k] = pieces[k], None  # a solved piece's arrays go when it is done (its x0 becomes u)
             u, info, floor = solve_piece(pc.problem, pc.x0)
             solves += 1
             iterations += info.iterations
@@ -416,10 +422,13 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
             sub = log_u[pc.box]
             sub[ok] = pc.log_s + np.log(u[ok])
             seed = free & ~ok & (u > GUESS_MARGIN * floor)
+            if guess is None:
+                guess = np.full(problem.shape, -np.inf, np.float32)
             guess[pc.box][seed] = pc.log_s + np.log(u[seed])
             through |= cut_limited
             if pc.dist is not None and ok.any():
                 reached = max(reached, int(pc.dist[ok].max()))
+            del u, ok, seed, free, pc  # not beside the next piece's solve
         todo = _unknown(problem.fixed, log_u)
         depth = max(MIN_DEPTH, int(BAND_FACTOR * reached), 2 * depth if through else 0)
         log.debug("rescaled solve: stage %d reached %d steps, next depth %d", stages, reached, depth)

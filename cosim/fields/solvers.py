@@ -202,7 +202,7 @@ def piece_solver(backend: str, tol: float):
         if backend == "direct" or n <= PIECE_DIRECT or (backend == "auto" and n <= DIRECT_LIMIT):
             u, info = solve_linear(p, "direct", tol)
             return u, info, 0.0
-        u, info = solve_multigrid(p, tol=tol, x0=x0)
+        u, info = solve_multigrid(p, tol=tol, x0=x0, overwrite_x0=True)  # x0 is the piece's own
         return u, info, resolved_level(tol)
     return solve_piece
 

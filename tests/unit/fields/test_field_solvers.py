@@ -79,6 +79,32 @@ def test_warm_start_needs_fewer_iterations():
     assert warm.iterations < cold.iterations
 
 
+def test_a_start_far_above_the_solution_still_converges_to_the_tolerance():
+    """A start 1e12 above the solution's scale: CG's recursive residual drifts from the true one by roundoff of
+    that size (the rescaled solve once got relative residual 2 from a stale guess); the solve restarts from its
+    iterate with the true residual and meets the tolerance, and its answer is the sparse LU's."""
+    p = random_problem(64, seed=4)
+    a, b, cells = assemble(p)
+    x = spl.spsolve(a.tocsc(), b)
+    wild = np.zeros(p.shape)
+    wild.ravel()[cells[::7]] = 1e12
+    u, info = solve_multigrid(p, tol=1e-12, x0=wild.copy())
+    assert info.residual <= 10 * 1e-12
+    assert np.max(np.abs(u.ravel()[cells] - x)) < 1e-9
+    plain = np.linalg.norm(a @ x - b) / np.linalg.norm(b)
+    assert plain < 1e-12  # the reference itself resolves the tolerance
+
+
+def test_the_start_is_overwritten_only_when_asked():
+    p = random_problem(48, seed=5)
+    x0 = np.full(p.shape, 0.5)
+    kept = x0.copy()
+    u, _ = solve_multigrid(p, tol=1e-10, x0=x0)
+    assert np.array_equal(x0, kept) and u is not x0
+    u2, _ = solve_multigrid(p, tol=1e-10, x0=x0, overwrite_x0=True)
+    assert u2 is x0 and np.max(np.abs(u2 - u)) < 1e-8
+
+
 def harmonic(x, y):
     return np.exp(np.pi * x) * np.sin(np.pi * y) / np.exp(np.pi)
 

@@ -11,7 +11,7 @@ from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 from scipy import ndimage
 
 from cosim.fields import FieldError, SolverSpec, Workspace, WorkspaceSpec, solve
@@ -51,10 +51,10 @@ def _solved(tmp_path_factory, seed, n, density, blobs, spec: SolverSpec, **limit
     occ = _occupancy(seed, n, density, blobs)
     if (occ == 0).sum() < 3:
         return None
-    ws = _workspace(tmp_path_factory.mktemp("m"), occ, np.random.default_rng(seed), start=spec.method != "dirichlet")
     with mock.patch.object(multigrid, "COARSE_DIRECT_MAX", 32), \
             mock.patch.object(solvers, "PIECE_DIRECT", limits.get("piece_direct", solvers.PIECE_DIRECT)):
-        try:
+        try:  # the workspace checks the target when it is built, the solver the start
+            ws = _workspace(tmp_path_factory.mktemp("m"), occ, np.random.default_rng(seed), start=spec.method != "dirichlet")
             return solve(ws, spec)
         except FieldError as exc:
             assert "is enclosed" in str(exc) or "share one grid cell" in str(exc), str(exc)
@@ -63,6 +63,9 @@ def _solved(tmp_path_factory, seed, n, density, blobs, spec: SolverSpec, **limit
 
 @settings(max_examples=50, deadline=None)
 @given(*MAPS)
+@example(137883, 64, 0.3203125, False)  # a stale guess 1e24 above a band's data: true residual 2 (restart, clipped guess)
+@example(275766, 64, 0.32421875, False)  # the same, log U off by 0.014
+@example(1540024858, 23, 0.2555270849865302, False)  # an enclosed target: the workspace's error
 def test_dirichlet_guidance_everywhere_on_random_maps(tmp_path_factory, seed, n, density, blobs):
     sol = _solved(tmp_path_factory, seed, n, density, blobs, SolverSpec(backend="multigrid"), piece_direct=16)
     if sol is None:
