@@ -389,6 +389,7 @@ def solve_log_u(problem: GridProblem, solve_piece: SolveFn, direct_cells: int = 
         batch = None
     else:  # a long maze: the first stage is a band around the data, as the later ones
         pieces, batch, _ = _split(problem, log_u, free, depth, None, direct_cells)
+    del first, free  # the whole-grid piece keeps its steps while it is solved, not after
     stages = solves = iterations = 0
     worst = 0.0
     while pieces or batch is not None:
