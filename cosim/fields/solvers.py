@@ -191,7 +191,8 @@ def resolved_level(tol: float) -> float:
 def piece_solver(backend: str, tol: float):
     """The sub-domain solver of :func:`cosim.fields.rescaled.solve_log_u`: ``(u, info, resolved level)``.
 
-    A direct solve is componentwise accurate (level 0); multigrid runs to ``min(tol, PIECE_TOL)``
+    ``backend``: "direct" factorizes every piece, "multigrid" those up to :data:`PIECE_DIRECT` free
+    cells.  A direct solve is componentwise accurate (level 0); multigrid runs to ``min(tol, PIECE_TOL)``
     and resolves U down to :func:`resolved_level` of its largest Dirichlet datum, which the
     rescaled solve keeps at 1.
     """
@@ -199,7 +200,7 @@ def piece_solver(backend: str, tol: float):
 
     def solve_piece(p: GridProblem, x0: np.ndarray | None = None):
         n = int((~p.fixed).sum())
-        if backend == "direct" or n <= PIECE_DIRECT or (backend == "auto" and n <= DIRECT_LIMIT):
+        if backend == "direct" or n <= PIECE_DIRECT:
             u, info = solve_linear(p, "direct", tol)
             return u, info, 0.0
         u, info = solve_multigrid(p, tol=tol, x0=x0, overwrite_x0=True)  # x0 is the piece's own
@@ -215,10 +216,13 @@ def dirichlet_log_u(ws: Workspace, spec: SolverSpec, problem: GridProblem, backe
     from .rescaled import solve_log_u
 
     backend = spec.backend if backend is None else backend
-    log_u, st = solve_log_u(problem, piece_solver(backend, spec.tol), PIECE_DIRECT)
-    log_u = log_u + log_scale
     n_free = int((~problem.fixed).sum())
+    # "auto": a grid up to DIRECT_LIMIT free cells is factorized whole (exact down to 1e-250: one stage on
+    # most maps); on a larger one only the pieces up to PIECE_DIRECT are, as with "multigrid" (factorizing
+    # pieces up to DIRECT_LIMIT as well made the 980^2 maze 0.47 -> 0.60 s, a 24 x 24-room 1000^2 maze 0.84 -> 1.82 s)
     direct = backend == "direct" or (backend == "auto" and n_free <= DIRECT_LIMIT)
+    log_u, st = solve_log_u(problem, piece_solver("direct" if direct else "multigrid", spec.tol), PIECE_DIRECT)
+    log_u = log_u + log_scale
     method = "splu" if direct and st.stages == 1 else ("rescaled splu" if direct else "rescaled gmg-pcg")
     note = "" if st.stages == 1 else (
         f"U = 1 - V spans {-log_u[~problem.fixed].min() / np.log(10):.0f} orders: solved in {st.stages} rescaled "

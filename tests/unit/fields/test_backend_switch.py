@@ -64,3 +64,34 @@ def test_a_large_factorized_coarse_level_is_logged_as_a_slower_path(caplog, monk
         multigrid.MultigridPreconditioner(problem)
     (rec,) = caplog.records
     assert "coarsening stopped" in rec.getMessage() and "sparse LU" in rec.getMessage()
+
+
+def test_auto_rescaled_pieces_of_a_large_grid_go_to_multigrid(monkeypatch):
+    """On a grid above DIRECT_LIMIT, `auto` factorizes only the rescaled solve's pieces up to PIECE_DIRECT
+    free cells (batched), as `multigrid` does (factorizing pieces up to DIRECT_LIMIT made the 980^2 maze 0.47 -> 0.60 s):
+    the same pieces go to the same solvers, so the iteration counts are equal; on a small grid `auto` is
+    the direct solve throughout."""
+    from cosim.fields import SolverSpec, Workspace, WorkspaceSpec, solve, solvers
+
+    def maze(resolution):
+        return Workspace(WorkspaceSpec(extent=[0, 49, 0, 49], resolution=resolution, start=[46.5, 46.5], target=[2.5, 2.5],
+                                       map={"file": "studies/fields/maze.png", "extent": [0, 49, 0, 49], "kind": "occupancy"}),
+                         source="maze")
+
+    factorized = []
+    plain = solvers.solve_linear
+
+    def counted(p, backend="auto", tol=1e-8, x0=None):
+        factorized.append(int((~p.fixed).sum()))
+        return plain(p, backend, tol, x0)
+
+    monkeypatch.setattr(solvers, "solve_linear", counted)
+    large = maze(0.1)  # 490^2, 172 000 free cells
+    auto, mg = (solve(large, SolverSpec(backend=b)) for b in ("auto", "multigrid"))
+    assert int((~auto.problem.fixed).sum()) > DIRECT_LIMIT
+    assert auto.info.method == "rescaled gmg-pcg" and auto.info.iterations == mg.info.iterations
+    assert factorized == []  # pieces up to PIECE_DIRECT are batched into one LU (rescaled._solve_small), none alone
+    assert np.array_equal(np.isfinite(auto.log_u), np.isfinite(mg.log_u))
+    factorized.clear()
+    small = solve(maze(0.25), SolverSpec(backend="auto"))  # 196^2: one factorization of the whole grid
+    assert small.info.method == "splu" and factorized == [int((~small.problem.fixed).sum())]
