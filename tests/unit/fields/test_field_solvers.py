@@ -105,6 +105,19 @@ def test_the_start_is_overwritten_only_when_asked():
     assert u2 is x0 and np.max(np.abs(u2 - u)) < 1e-8
 
 
+def test_values_on_free_cells_are_ignored():
+    """GridProblem.values counts only where fixed: junk elsewhere gives the same solution (the solver reads the
+    values in place only where they are 0 off the fixed cells, else it takes a clean copy)."""
+    p = random_problem(48, seed=6)
+    clean, _ = solve_multigrid(p, tol=1e-10)
+    junk = p.values.copy()
+    junk[~p.fixed] = np.random.default_rng(2).uniform(-5, 5, int((~p.fixed).sum()))
+    q = GridProblem(p.cx, p.cy, p.fixed, junk, p.anchor, p.ghost)
+    u, info = solve_multigrid(q, tol=1e-10)
+    assert info.residual <= 1e-10 and np.max(np.abs(u - clean)) < 1e-9
+    assert np.array_equal(u[p.fixed], p.values[p.fixed])
+
+
 def harmonic(x, y):
     return np.exp(np.pi * x) * np.sin(np.pi * y) / np.exp(np.pi)
 
