@@ -741,18 +741,23 @@ def _coarse_masks(free, active, fixed_c, active_c):  # pragma: no cover - compil
 
 
 @numba.njit(cache=True)
-def _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine):  # pragma: no cover - compiled
+def _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine, ring_only):  # pragma: no cover - compiled
     """Diagonal (0 on fixed cells), its inverse, the free mask, and on the finest level the active
-    mask: free, or fixed with a coupling (Dirichlet, not a no-flux obstacle)."""
+    mask: free, or fixed with a coupling (Dirichlet, not a no-flux obstacle).  ``ring_only``: the
+    diagonal and its inverse on the grid's outer ring of cells only -- a uniform level's kernels compute
+    them for every inner cell (:func:`_inner_diag`), so the rest of both arrays is never read, and left
+    unwritten it is never faulted in (64 MB at 2048^2)."""
     ny, nx = fixed.shape
     for i in range(ny):
+        ring_row = i == 0 or i == ny - 1
         for j in range(nx):
             faces = cx[i, j] + cx[i, j + 1] + cy[i, j] + cy[i + 1, j]
             d = faces if fine else faces + ground[i, j]  # the finest level has no ground (a 1x1 placeholder)
             is_free = (not fixed[i, j]) and d > 0
             free[i, j] = is_free
-            diag[i, j] = d if is_free else 0.0
-            inv_diag[i, j] = 1.0 / d if is_free else 0.0
+            if not ring_only or ring_row or j == 0 or j == nx - 1:
+                diag[i, j] = d if is_free else 0.0
+                inv_diag[i, j] = 1.0 / d if is_free else 0.0
             if fine:
                 active[i, j] = is_free or (fixed[i, j] and faces > 0)
 
@@ -816,17 +821,24 @@ def _coarsen(lv: "_Level") -> "_Level":
 
 
 def _level(cx: np.ndarray, cy: np.ndarray, fixed: np.ndarray, ground: np.ndarray,
-           active: np.ndarray | None = None) -> _Level:
+           active: np.ndarray | None = None, uniform: tuple[float, float] | None = None) -> _Level:
+    """A level's arrays; ``uniform``: the finest level's shared interior conductances (cx, cy), if any."""
     cx, cy = np.ascontiguousarray(cx, dtype=np.float64), np.ascontiguousarray(cy, dtype=np.float64)
     fixed = np.ascontiguousarray(fixed)
     shape = fixed.shape
     diag, inv_diag, free = np.empty(shape), np.empty(shape), np.empty(shape, np.uint8)
     fine = active is None
     active = np.empty(shape, np.bool_) if fine else active
-    _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine)
+    _level_arrays(cx, cy, fixed, ground, active, diag, inv_diag, free, fine, uniform is not None)
     ptr, runs = _free_runs(free)
     return _Level(cx, cy, diag, inv_diag, free, ground, active, np.empty(shape), np.zeros(shape, np.uint8),
-                  ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()), grounded=not fine)
+                  ptr, runs, int((runs[:, 1] - runs[:, 0]).sum()), uniform=uniform, grounded=not fine)
+
+
+def _full_diagonal(lv: _Level) -> None:
+    """Write a ring-only finest level's whole diagonal (it became the coarsest, which is factorized)."""
+    _level_arrays(lv.cx, lv.cy, lv.free == 0, np.zeros((1, 1)), np.empty(lv.free.shape, np.bool_), lv.diag,
+                  lv.inv_diag, np.empty(lv.free.shape, np.uint8), True, False)
 
 
 @numba.njit(cache=True)
@@ -899,10 +911,11 @@ class MultigridPreconditioner:
 
     def __init__(self, problem: GridProblem, smoothing: int = 2):
         self.smoothing = smoothing
-        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros((1, 1)))]  # no ground on the finest
         inner_x, inner_y = problem.cx[:, 1:-1], problem.cy[1:-1, :]
+        uniform = None
         if inner_x.size and inner_y.size and _all_equal(inner_x) and _all_equal(inner_y):
-            self.levels[0].uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
+            uniform = (float(inner_x.flat[0]), float(inner_y.flat[0]))
+        self.levels = [_level(problem.cx, problem.cy, problem.fixed, np.zeros((1, 1)), uniform=uniform)]  # no ground
         coarsest = _COARSEST_CELLS[problem.fixed.size >= 1 << 16]
         self.stopped_at_split = False
         while self.levels[-1].free.size > coarsest and min(self.levels[-1].free.shape) > 2:
@@ -912,6 +925,8 @@ class MultigridPreconditioner:
                 self.stopped_at_split = True  # geometric coarsening would join separate corridors: solve here
                 break
             self.levels.append(_coarsen(lv))
+        if len(self.levels) == 1 and uniform is not None:
+            _full_diagonal(self.levels[0])  # the finest level is the coarsest too: its matrix reads every cell
         self._coarse_inverse()
         if self.stopped_at_split and self._coarse_cells.size > SLOW_COARSE:
             how = ("factorized by sparse LU (memory grows with it)" if self._coarse_amg is None else

@@ -118,6 +118,44 @@ def test_values_on_free_cells_are_ignored():
     assert np.array_equal(u[p.fixed], p.values[p.fixed])
 
 
+def _uniform_problem(n, seed):
+    rng = np.random.default_rng(seed)
+    fixed = rng.random((n, n)) < 0.2
+    values = np.zeros((n, n))
+    fixed[n // 3, n // 4], values[n // 3, n // 4] = True, 1.0
+    cx, cy = np.ones((n, n + 1)), np.ones((n + 1, n))
+    cx[:, [0, -1]], cy[[0, -1], :] = 2.0, 2.0
+    return GridProblem(cx, cy, fixed, values, np.zeros_like(fixed))
+
+
+@pytest.mark.parametrize("n", [6, 97])
+def test_a_uniform_finest_level_writes_only_its_ring_and_solves_the_same(n, monkeypatch):
+    """A uniform finest level leaves its diagonal's inner cells unwritten (its kernels compute them): the
+    solve is bit for bit the one with the diagonal stored everywhere as well, and a grid too small to
+    coarsen (6 x 6: the level is factorized) gets its whole diagonal first."""
+    from cosim.fields import multigrid
+
+    p = _uniform_problem(n, seed=n)
+    mg = multigrid.MultigridPreconditioner(p)
+    assert mg.levels[0].uniform == (1.0, 1.0) and (len(mg.levels) == 1) == (n == 6)
+    u, info = solve_multigrid(p, tol=1e-12)
+    plain = multigrid._level
+
+    def stored_everywhere(cx, cy, fixed, ground, active=None, uniform=None):
+        lv = plain(cx, cy, fixed, ground, active)
+        lv.uniform = uniform
+        return lv
+
+    monkeypatch.setattr(multigrid, "_level", stored_everywhere)
+    full = multigrid.MultigridPreconditioner(p).levels[0]
+    assert full.uniform == (1.0, 1.0)
+    np.testing.assert_array_equal(full.diag[1:-1, 1:-1][full.free[1:-1, 1:-1] == 1], 4.0)  # what the kernels compute
+    u_full, info_full = solve_multigrid(p, tol=1e-12)
+    assert np.array_equal(u, u_full) and info.iterations == info_full.iterations
+    a, b, cells = assemble(p)
+    assert np.max(np.abs(u.ravel()[cells] - spl.spsolve(a.tocsc(), b))) < 1e-10
+
+
 def harmonic(x, y):
     return np.exp(np.pi * x) * np.sin(np.pi * y) / np.exp(np.pi)
 
