@@ -66,7 +66,7 @@ def test_a_large_factorized_coarse_level_is_logged_as_a_slower_path(caplog, monk
     assert "coarsening stopped" in rec.getMessage() and "sparse LU" in rec.getMessage()
 
 
-def test_auto_rescaled_pieces_of_a_large_grid_go_to_multigrid(monkeypatch):
+def test_auto_rescaled_pieces_of_a_large_grid_go_to_multigrid(studies, monkeypatch):
     """On a grid above DIRECT_LIMIT, `auto` factorizes only the rescaled solve's pieces up to PIECE_DIRECT
     free cells (batched), as `multigrid` does (factorizing pieces up to DIRECT_LIMIT made the 980^2 maze 0.47 -> 0.60 s):
     the same pieces go to the same solvers, so the iteration counts are equal; on a small grid `auto` is
@@ -75,7 +75,8 @@ def test_auto_rescaled_pieces_of_a_large_grid_go_to_multigrid(monkeypatch):
 
     def maze(resolution):
         return Workspace(WorkspaceSpec(extent=[0, 49, 0, 49], resolution=resolution, start=[46.5, 46.5], target=[2.5, 2.5],
-                                       map={"file": "studies/fields/maze.png", "extent": [0, 49, 0, 49], "kind": "occupancy"}),
+                                       map={"file": str(studies / "maze.png"), "extent": [0, 49, 0, 49],
+                                            "kind": "occupancy"}),
                          source="maze")
 
     factorized = []
