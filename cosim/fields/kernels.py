@@ -90,6 +90,7 @@ def ensure_compiled(notify: Callable[[str], None] | None = None) -> float:
     _steps(np.ones((3, 3), np.bool_), np.eye(3, dtype=np.bool_), 2)
     _components(np.eye(3, dtype=np.bool_))
     _interface(np.eye(3, dtype=np.bool_), np.zeros((3, 3)))
+    _interface(np.eye(3, dtype=np.bool_), np.zeros((3, 4))[:, :3])  # a band's values: a view into the grid's log U
     _unknown(np.eye(3, dtype=np.bool_), np.zeros((3, 3)))
     from .block import _spline_gradient  # the guidance spline's gradient (gradient paths, plots)
 

@@ -60,3 +60,46 @@ outputs: {plots: []}
         monkeypatch.setattr(kernels, "_ready", False)
         assert main(["run", str(study), "--out", str(tmp_path / f"o{len(quiet)}"), "--no-progress", *quiet]) == 0
         assert (kernels.MESSAGE in capsys.readouterr().err) is shown
+
+
+LAZY_PROBE = """
+import json, sys
+import numpy as np
+from numba.core.registry import CPUDispatcher
+from cosim.fields import SolverSpec, Workspace, WorkspaceSpec, kernels, multigrid, rescaled, replan, block, solve
+
+def signatures():
+    out = {}
+    for mod in (multigrid, rescaled, replan, block):
+        for name in dir(mod):
+            obj = getattr(mod, name)
+            for i, d in enumerate(obj if isinstance(obj, tuple) else (obj,)):
+                if isinstance(d, CPUDispatcher):
+                    out[f"{mod.__name__}.{name}[{i}]"] = len(d.signatures)
+    return out
+
+kernels.ensure_compiled()
+before = signatures()
+ws = Workspace(WorkspaceSpec(extent=[0, 49, 0, 49], resolution=0.25, start=[46.5, 46.5], target=[2.5, 2.5],
+                             map={"file": sys.argv[1], "extent": [0, 49, 0, 49], "kind": "occupancy"}), source="maze")
+sol = solve(ws, SolverSpec(backend="multigrid"))
+after = signatures()
+print(json.dumps({"stages": sol.info.note, "new": {k: v for k, v in after.items() if before.get(k) != v}}))
+"""
+
+
+def test_a_rescaled_maze_solve_compiles_nothing_after_the_warm_up(studies):
+    """Every kernel signature a rescaled maze solve uses is compiled (or loaded) by ensure_compiled, so none
+    is compiled inside the timed solve: a band's interface once compiled a second signature there (its log U
+    is a view into the grid's: 0.3 s of a 0.45 s first solve at 980^2).  A fresh process: the dispatchers
+    start empty."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", LAZY_PROBE, str(studies / "maze.png")], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert "rescaled stages" in out["stages"]  # bands were solved (the interface of a view ran)
+    assert out["new"] == {}
