@@ -110,6 +110,13 @@ def _field_kernel(x, t, rows, removed, m, chol, is_removed, cells, u):  # pragma
             u[cells[c]] = x[c] / xt
 
 
+def _grown(a: np.ndarray, rows: int, m: int) -> np.ndarray:
+    """A buffer of ``rows`` rows (the rest of ``a``'s shape) holding ``a[:m]``."""
+    out = np.empty((rows, *a.shape[1:]), a.dtype)
+    out[:m] = a[:m]
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load) the kernels on a 1-cell problem."""
     rows, chol, removed = np.ones((1, 1)), np.ones((1, 1)), np.zeros(1, np.int64)
@@ -201,9 +208,8 @@ class Replanner:
             m, k = self._m, rim.size
             if m + k > self._chol.shape[0]:
                 cap = 2 * (m + k)
-                rows, removed, self._rows = self._rows, self._removed, np.empty((cap, self.cells.size))
-                self._rows[:m], self._removed = rows[:m], np.empty(cap, np.int64)
-                self._removed[:m] = removed[:m]
+                self._rows = _grown(self._rows, cap, m)
+                self._removed = _grown(self._removed, cap, m)
                 self._chol = np.empty((cap, cap))
             if self.dense:
                 self._m = _append_rows(self.G, rim, self._rows, self._removed, m)

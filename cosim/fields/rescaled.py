@@ -281,14 +281,15 @@ def _piece(problem: GridProblem, log_u: np.ndarray, labels: np.ndarray, k: int, 
     local = GridProblem(problem.cx[rs, cs.start:cs.stop + 1], problem.cy[rs.start:rs.stop + 1, cs], ~band,
                         values, np.zeros(band.shape, bool), ghost)
     x0 = None
-    g0 = guess[rs, cs] if guess is not None else None
-    seeded = band & np.isfinite(g0) if g0 is not None else None
-    if seeded is not None and seeded.any():
-        x0 = np.zeros(band.shape)
-        # at most 1, the largest datum (maximum principle): a guess left from a stage solved at a higher scale can be
-        # noise far above this band's data (next to a pocket solved exactly down to 1e-40), and a start whose
-        # residual is far above ||b|| costs CG its accuracy
-        x0[seeded] = np.exp(np.minimum(g0[seeded].astype(np.float64) - log_s, 0.0))
+    if guess is not None:
+        g0 = guess[rs, cs]
+        seeded = band & np.isfinite(g0)
+        if seeded.any():
+            x0 = np.zeros(band.shape)
+            # at most 1, the largest datum (maximum principle): a guess left from a stage solved at a higher scale can
+            # be noise far above this band's data (next to a pocket solved exactly down to 1e-40), and a start whose
+            # residual is far above ||b|| costs CG its accuracy
+            x0[seeded] = np.exp(np.minimum(g0[seeded].astype(np.float64) - log_s, 0.0))
     return _Piece(local, (rs, cs), log_s, near_cut, dist, x0)
 
 
