@@ -85,11 +85,14 @@ def clutter(seed: int = 7, count: int = 120) -> list[dict]:
     return out
 
 
+_MAPS = tempfile.TemporaryDirectory(prefix="hpf-cosim-bench-")  # generated maps, removed when the process ends
+
+
 def thin_map(n: int) -> pathlib.Path:
     """The occupancy file of the thin-walled maze with n x n pixels (written once per process)."""
     from cosim.fields.mazes import maze_occupancy
 
-    path = pathlib.Path(tempfile.gettempdir()) / f"hpf-cosim-bench-thin-{n}-{os.getpid()}.npy"
+    path = pathlib.Path(_MAPS.name) / f"thin-{n}.npy"
     if not path.exists():
         occ = np.ones((n, n))
         m = maze_occupancy((n - 1) // 3, 2, 1, seed=4)
